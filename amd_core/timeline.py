@@ -1,0 +1,448 @@
+"""The timeline document: an ordered list of prompt segments, their takes and the settings.
+
+Segments and takes are frozen dataclasses; the `Timeline` holds a tuple of them and replaces
+it on every edit, then emits a psygnal event, so views subscribe instead of polling and an
+undo step is just the previous tuple (`snapshot` / `restore`). Nothing here knows about Qt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import time
+import uuid
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from psygnal import Signal
+
+from amd_core.errors import InvalidInputError
+
+FEATURE_DIM = 263
+FPS = 20
+# HumanML3D clips hold 40..196 joint frames; the duration predictor covers 40..200.
+MIN_FRAMES = 40
+MAX_FRAMES = 196
+# Shown (and used for layout) while a segment on "auto" has no prediction yet: 6 seconds.
+FALLBACK_FRAMES = 120
+DEFAULT_MODEL = "default"
+
+
+class SegmentState(enum.Enum):
+    EMPTY = "empty"
+    QUEUED = "queued"
+    GENERATING = "generating"
+    DONE = "done"
+    STALE = "stale"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class Status:
+    """Where a segment stands; `progress` (0..1) matters while generating, `reason` on failure."""
+
+    state: SegmentState = SegmentState.EMPTY
+    progress: float = 0.0
+    reason: str = ""
+
+    def label(self) -> str:
+        if self.state is SegmentState.GENERATING:
+            return f"generating {round(100 * self.progress)}%"
+        if self.state is SegmentState.FAILED:
+            return f"failed: {self.reason}" if self.reason else "failed"
+        return self.state.value
+
+
+@dataclass(frozen=True, eq=False)
+class Take:
+    """One generated (or imported) motion of a segment: HumanML3D features (F, 263) float32."""
+
+    features: np.ndarray
+    seed: int
+    prompt: str
+    created: float = field(default_factory=time.time)
+
+    def __post_init__(self) -> None:
+        features = np.ascontiguousarray(self.features, dtype=np.float32)
+        if features.ndim != 2 or features.shape[1] != FEATURE_DIM or features.shape[0] < 1:
+            raise InvalidInputError(
+                f"a take needs features of shape (F, {FEATURE_DIM}), got {features.shape}; "
+                "pass the generator's SegmentResult.features"
+            )
+        features.setflags(write=False)  # shared between undo snapshots: must never change
+        object.__setattr__(self, "features", features)
+
+    @property
+    def feature_rows(self) -> int:
+        return int(self.features.shape[0])
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Take):
+            return NotImplemented
+        return (
+            self.seed == other.seed
+            and self.prompt == other.prompt
+            and self.created == other.created
+            and self.features.shape == other.features.shape
+            and self.features.tobytes() == other.features.tobytes()
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def new_segment_id() -> str:
+    return uuid.uuid4().hex[:12]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One prompt on the timeline. `frames` is None for "auto" (the duration predictor decides)."""
+
+    prompt: str
+    frames: int | None = None
+    seed: int = 0
+    locked: bool = False
+    predicted_frames: int | None = None
+    # The duration predictor's distribution over frame counts, kept to show it in the inspector.
+    predicted_distribution: tuple[tuple[int, float], ...] = ()
+    status: Status = Status()
+    takes: tuple[Take, ...] = ()
+    active_take: int | None = None
+    # Path of the clip this segment was imported from (a locked BVH clip), None when generated.
+    source: str | None = None
+    id: str = field(default_factory=new_segment_id)
+
+    def __post_init__(self) -> None:
+        if self.frames is not None:
+            check_frames(self.frames)
+        if self.active_take is not None and not 0 <= self.active_take < len(self.takes):
+            raise InvalidInputError(
+                f"segment {self.id}: active take {self.active_take} does not exist "
+                f"(it has {len(self.takes)} takes)"
+            )
+
+    @property
+    def take(self) -> Take | None:
+        """The take shown and used as the next segment's condition."""
+        return None if self.active_take is None else self.takes[self.active_take]
+
+    @property
+    def has_motion(self) -> bool:
+        return self.active_take is not None
+
+    @property
+    def display_frames(self) -> int:
+        """Joint frames the block covers: the motion's when there is one, else requested/predicted."""
+        if self.take is not None:
+            return self.take.feature_rows + 1
+        if self.frames is not None:
+            return self.frames
+        return self.predicted_frames or FALLBACK_FRAMES
+
+    def replace(self, **changes) -> Segment:
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Settings:
+    fps: int = FPS
+    model: str = DEFAULT_MODEL
+
+
+@dataclass(frozen=True)
+class TimelineState:
+    """Everything an undo step needs to put the document back."""
+
+    segments: tuple[Segment, ...]
+    settings: Settings
+
+
+def check_frames(frames: int) -> int:
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)):
+        raise InvalidInputError(f"frames must be a whole number, got {frames!r}")
+    if not MIN_FRAMES <= frames <= MAX_FRAMES:
+        raise InvalidInputError(
+            f"frames must lie in {MIN_FRAMES}..{MAX_FRAMES} ({MIN_FRAMES / FPS:g} s to "
+            f"{MAX_FRAMES / FPS:g} s at {FPS} fps), got {frames}; use None for auto"
+        )
+    return int(frames)
+
+
+def check_prompt(prompt: str) -> str:
+    if not isinstance(prompt, str) or not prompt.strip():
+        raise InvalidInputError("a segment needs a prompt: describe the motion, e.g. 'a person walks forward'")
+    return prompt.strip()
+
+
+def _invalidated(segment: Segment) -> Segment:
+    """A segment whose inputs changed: its motion (if any) no longer matches them."""
+    if segment.status.state in (SegmentState.DONE, SegmentState.FAILED) and segment.has_motion:
+        return segment.replace(status=Status(SegmentState.STALE))
+    return segment
+
+
+def mark_stale_after(segments: Sequence[Segment], index: int) -> tuple[Segment, ...]:
+    """Mark the segments conditioned (directly or through each other) on segment `index` stale.
+
+    AMD conditions a segment on its predecessor only, so the chain stops at the first locked
+    segment: it is never regenerated, hence what follows it keeps its condition.
+    """
+    result = list(segments)
+    for position in range(index + 1, len(result)):
+        if result[position].locked:
+            break
+        result[position] = _invalidated(result[position])
+    return tuple(result)
+
+
+class Timeline:
+    """The document the studio edits. Every edit replaces `segments` and emits `changed`.
+
+    Finer events let views update only what moved: `segment_changed(index)` for an edit
+    of one segment (also its status while generating), `structure_changed()` when segments
+    were added, removed or reordered, `settings_changed()`.
+    """
+
+    changed = Signal()
+    segment_changed = Signal(int)
+    structure_changed = Signal()
+    settings_changed = Signal()
+
+    def __init__(self, segments: Sequence[Segment] = (), settings: Settings | None = None):
+        self._segments: tuple[Segment, ...] = tuple(segments)
+        self._settings = settings or Settings()
+        self._check_unique_ids(self._segments)
+
+    # ----- reading
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        return self._segments
+
+    @property
+    def settings(self) -> Settings:
+        return self._settings
+
+    def __len__(self) -> int:
+        return len(self._segments)
+
+    def __getitem__(self, index: int) -> Segment:
+        return self._segments[self._check_index(index)]
+
+    def index_of(self, segment_id: str) -> int:
+        for position, segment in enumerate(self._segments):
+            if segment.id == segment_id:
+                return position
+        raise InvalidInputError(f"no segment with id {segment_id!r} on this timeline")
+
+    def start_frames(self) -> list[int]:
+        """First joint frame of each segment on the global time line (segments share no frame)."""
+        starts, cursor = [], 0
+        for segment in self._segments:
+            starts.append(cursor)
+            cursor += segment.display_frames
+        return starts
+
+    def total_frames(self) -> int:
+        return sum(segment.display_frames for segment in self._segments)
+
+    def segment_at_frame(self, frame: float) -> int | None:
+        if not self._segments:
+            return None
+        cursor = 0
+        for position, segment in enumerate(self._segments):
+            cursor += segment.display_frames
+            if frame < cursor:
+                return position
+        return len(self._segments) - 1
+
+    # ----- undo support
+    def snapshot(self) -> TimelineState:
+        return TimelineState(self._segments, self._settings)
+
+    def restore(self, state: TimelineState) -> None:
+        structure = [s.id for s in state.segments] != [s.id for s in self._segments]
+        changed = [
+            i for i, (old, new) in enumerate(zip(self._segments, state.segments)) if old is not new
+        ]
+        settings = state.settings != self._settings
+        self._segments, self._settings = state.segments, state.settings
+        if structure:
+            self.structure_changed.emit()
+        else:
+            for position in changed:
+                self.segment_changed.emit(position)
+        if settings:
+            self.settings_changed.emit()
+        self.changed.emit()
+
+    # ----- structure edits
+    def insert(self, index: int, segment: Segment) -> Segment:
+        """Put `segment` before position `index` (len(self) appends); what follows goes stale."""
+        if not 0 <= index <= len(self._segments):
+            raise InvalidInputError(f"cannot insert at {index}: the timeline has {len(self)} segments")
+        check_prompt(segment.prompt)
+        if any(existing.id == segment.id for existing in self._segments):
+            raise InvalidInputError(f"segment id {segment.id!r} is already on the timeline")
+        segments = list(self._segments)
+        segments.insert(index, segment)
+        self._set_structure(mark_stale_after(segments, index))
+        return segment
+
+    def add(self, prompt: str, frames: int | None = None, seed: int | None = None) -> Segment:
+        segment = Segment(prompt=check_prompt(prompt), frames=frames, seed=self._next_seed(seed))
+        return self.insert(len(self._segments), segment)
+
+    def duplicate(self, index: int) -> Segment:
+        """A copy right after the original, with a fresh id and seed, takes kept."""
+        original = self[index]
+        copy = original.replace(id=new_segment_id(), seed=self._next_seed(None), locked=False)
+        return self.insert(index + 1, copy)
+
+    def delete(self, index: int) -> Segment:
+        removed = self[index]
+        segments = list(self._segments)
+        del segments[index]
+        # The segment now at `index` lost its predecessor, so it is invalid too.
+        self._set_structure(mark_stale_after(segments, index - 1))
+        return removed
+
+    def move(self, source: int, destination: int) -> None:
+        """Move a segment so it ends up at position `destination` (after removal)."""
+        self._check_index(source)
+        self._check_index(destination)
+        if source == destination:
+            return
+        segments = list(self._segments)
+        segments.insert(destination, segments.pop(source))
+        self._set_structure(mark_stale_after(segments, min(source, destination) - 1))
+
+    # ----- edits of one segment
+    def set_prompt(self, index: int, prompt: str) -> None:
+        prompt = check_prompt(prompt)
+        segment = self[index]
+        if prompt != segment.prompt:
+            # A new prompt means a new predicted duration as well.
+            self._edit_inputs(
+                index, segment.replace(prompt=prompt, predicted_frames=None, predicted_distribution=())
+            )
+
+    def set_frames(self, index: int, frames: int | None) -> None:
+        frames = None if frames is None else check_frames(frames)
+        segment = self[index]
+        if frames != segment.frames:
+            self._edit_inputs(index, segment.replace(frames=frames))
+
+    def set_seed(self, index: int, seed: int) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**32:
+            raise InvalidInputError(f"a seed is a whole number in 0..{2**32 - 1}, got {seed!r}")
+        segment = self[index]
+        if seed != segment.seed:
+            self._edit_inputs(index, segment.replace(seed=int(seed)))
+
+    def set_locked(self, index: int, locked: bool) -> None:
+        segment = self[index]
+        if bool(locked) != segment.locked:
+            self._replace(index, segment.replace(locked=bool(locked)))
+
+    def set_prediction(self, index: int, frames: int, distribution: Sequence[tuple[int, float]] = ()) -> None:
+        """Record the duration predictor's answer for an "auto" segment (does not invalidate)."""
+        segment = self[index]
+        self._replace(
+            index,
+            segment.replace(
+                predicted_frames=int(frames),
+                predicted_distribution=tuple((int(f), float(p)) for f, p in distribution),
+            ),
+        )
+
+    def set_status(self, index: int, status: Status) -> None:
+        segment = self[index]
+        if status != segment.status:
+            self._replace(index, segment.replace(status=status))
+
+    def add_take(self, index: int, take: Take) -> None:
+        """Keep `take` as the newest take, make it active and invalidate what depends on it."""
+        segment = self[index]
+        updated = segment.replace(
+            takes=segment.takes + (take,),
+            active_take=len(segment.takes),
+            status=Status(SegmentState.DONE),
+        )
+        self._edit_motion(index, updated)
+
+    def select_take(self, index: int, take_index: int) -> None:
+        segment = self[index]
+        if not 0 <= take_index < len(segment.takes):
+            raise InvalidInputError(
+                f"segment {index + 1} has {len(segment.takes)} takes; there is no take {take_index + 1}"
+            )
+        if take_index != segment.active_take:
+            updated = segment.replace(active_take=take_index)
+            if updated.status.state is SegmentState.EMPTY:
+                updated = updated.replace(status=Status(SegmentState.DONE))
+            self._edit_motion(index, updated)
+
+    def set_settings(self, settings: Settings) -> None:
+        if settings != self._settings:
+            self._settings = settings
+            self.settings_changed.emit()
+            self.changed.emit()
+
+    def update(self, index: int, edit: Callable[[Segment], Segment]) -> None:
+        """Replace one segment with `edit(segment)`; for edits the named methods don't cover."""
+        self._replace(index, edit(self[index]))
+
+    # ----- internals
+    def _edit_inputs(self, index: int, updated: Segment) -> None:
+        segments = list(self._segments)
+        segments[index] = _invalidated(updated)
+        self._set_segments(mark_stale_after(segments, index), index)
+
+    def _edit_motion(self, index: int, updated: Segment) -> None:
+        segments = list(self._segments)
+        segments[index] = updated
+        self._set_segments(mark_stale_after(segments, index), index)
+
+    def _replace(self, index: int, updated: Segment) -> None:
+        if updated.id != self._segments[index].id:
+            raise InvalidInputError("an edit must not change a segment's id")
+        segments = list(self._segments)
+        segments[index] = updated
+        self._set_segments(tuple(segments), index)
+
+    def _set_segments(self, segments: tuple[Segment, ...], edited: int) -> None:
+        before = self._segments
+        self._segments = segments
+        for position in range(len(segments)):
+            if position == edited or segments[position] is not before[position]:
+                self.segment_changed.emit(position)
+        self.changed.emit()
+
+    def _set_structure(self, segments: tuple[Segment, ...]) -> None:
+        self._segments = segments
+        self.structure_changed.emit()
+        self.changed.emit()
+
+    def _next_seed(self, seed: int | None) -> int:
+        if seed is not None:
+            return int(seed)
+        # A new segment gets a seed no other segment uses, so duplicates don't repeat motion.
+        used = {segment.seed for segment in self._segments}
+        candidate = len(self._segments)
+        while candidate in used:
+            candidate += 1
+        return candidate
+
+    def _check_index(self, index: int) -> int:
+        if not 0 <= index < len(self._segments):
+            raise InvalidInputError(
+                f"segment {index + 1} does not exist: the timeline has {len(self._segments)} segments"
+            )
+        return index
+
+    @staticmethod
+    def _check_unique_ids(segments: Sequence[Segment]) -> None:
+        ids = [segment.id for segment in segments]
+        if len(set(ids)) != len(ids):
+            raise InvalidInputError("two segments share an id; every segment needs its own")
