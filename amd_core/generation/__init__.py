@@ -1,0 +1,1 @@
+"""Generation of timelines of prompts with a trained AMD checkpoint, and the compound baselines."""

@@ -1,0 +1,109 @@
+"""What a caller asks the generator for, and what it yields back.
+
+`frames` counts rows of 263-d features (HumanML3D lengths are feature rows, 20 per second);
+`None` asks the duration predictor for a length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from amd_core.errors import InvalidInputError
+
+MIN_FRAMES = 40
+MAX_FRAMES = 196
+
+
+def check_frames(frames: int | None) -> int | None:
+    if frames is None:
+        return None
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)):
+        raise InvalidInputError(f"frames must be a whole number or 'auto', got {frames!r}")
+    if not MIN_FRAMES <= int(frames) <= MAX_FRAMES:
+        raise InvalidInputError(
+            f"frames must lie in {MIN_FRAMES}..{MAX_FRAMES} (2 to 9.8 seconds at 20 fps), got {frames}; "
+            "split a longer motion into several segments"
+        )
+    return int(frames)
+
+
+def check_prompt(prompt: str) -> str:
+    if not isinstance(prompt, str) or not prompt.strip():
+        raise InvalidInputError("the prompt is empty: describe the motion, e.g. 'a person walks forward'")
+    return prompt.strip()
+
+
+@dataclass(frozen=True)
+class SegmentRequest:
+    """One segment of a timeline: its prompt, its length in frames (None: predicted) and seed."""
+
+    prompt: str
+    frames: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "prompt", check_prompt(self.prompt))
+        object.__setattr__(self, "frames", check_frames(self.frames))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InvalidInputError(f"the seed must be a whole number >= 0, got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
+
+
+@dataclass(frozen=True)
+class DurationEstimate:
+    """The duration predictor's answer: the frames used and the distribution they came from."""
+
+    frames: int
+    probabilities: np.ndarray  # over the predictor's classes
+    class_frames: np.ndarray  # frames of each class
+
+    @property
+    def seconds(self) -> float:
+        return self.frames / 20.0
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One sampling step of one segment; `preview_features` is the current x0 estimate."""
+
+    segment_index: int
+    step: int
+    total_steps: int
+    t: int
+    preview_features: np.ndarray  # (F, 263), denormalised
+
+    @property
+    def fraction(self) -> float:
+        return self.step / max(self.total_steps, 1)
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentResult:
+    """A finished segment: denormalised 263-d features, one row per frame."""
+
+    segment_index: int
+    prompt: str
+    seed: int
+    frames: int
+    features: np.ndarray  # (frames, 263) float32, denormalised
+    duration: DurationEstimate | None = None
+    mode: str = "amd"
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.features.ndim != 2 or self.features.shape[0] != self.frames:
+            raise InvalidInputError(
+                f"segment {self.segment_index}: features of shape {self.features.shape} "
+                f"do not hold {self.frames} frames"
+            )
+
+    @property
+    def seconds(self) -> float:
+        return self.frames / 20.0
+
+
+def is_finite(array: np.ndarray) -> bool:
+    return bool(np.isfinite(array).all()) and not math.isnan(float(np.asarray(array).sum()))

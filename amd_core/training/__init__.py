@@ -1,0 +1,1 @@
+"""Training of the AMD denoiser and its duration predictor: config, batches, loop, DDP."""

@@ -1,0 +1,116 @@
+"""Training settings: one frozen dataclass, read from and written to JSON.
+
+The model's architecture is named by a preset of `amd_core.model` (or given as a dict of its
+fields); everything else here is about the optimisation, the sampling of batches and the
+schedule of validation and checkpoints.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from amd_core.errors import FileFormatError, InvalidInputError
+
+
+@dataclass(frozen=True)
+class DurationTrainingConfig:
+    """How the duration predictor is fitted on (prompt embedding, length) pairs."""
+
+    steps: int = 2000
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    weight_decay: float = 1e-4
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    model: str | dict[str, Any] = "default_small"
+    text_encoder: str = "minilm"
+    steps: int = 10_000
+    batch_size: int = 32
+    learning_rate: float = 1e-4
+    weight_decay: float = 0.01
+    warmup_steps: int = 200
+    grad_clip: float = 1.0
+    # EMA of the weights is exported; 0 disables it.
+    ema_decay: float = 0.999
+    # Share of samples drawn from the pairs file (autoregressive, with a past condition).
+    pair_fraction: float = 0.5
+    min_frames: int = 40
+    max_frames: int = 196
+    seed: int = 0
+    bf16: bool = False
+    log_every: int = 10
+    val_every: int = 500
+    val_batches: int = 8
+    checkpoint_every: int = 500
+    duration: DurationTrainingConfig = field(default_factory=DurationTrainingConfig)
+
+    def __post_init__(self) -> None:
+        positive = ("steps", "batch_size", "log_every", "val_every", "val_batches", "checkpoint_every")
+        for name in positive:
+            if int(getattr(self, name)) <= 0:
+                raise InvalidInputError(f"training config: {name} must be positive, got {getattr(self, name)}")
+        if not 0.0 <= self.pair_fraction <= 1.0:
+            raise InvalidInputError(
+                f"training config: pair_fraction must lie in 0..1, got {self.pair_fraction}"
+            )
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise InvalidInputError(f"training config: ema_decay must lie in [0, 1), got {self.ema_decay}")
+        if self.learning_rate <= 0:
+            raise InvalidInputError(f"training config: learning_rate must be positive, got {self.learning_rate}")
+        if not 1 <= self.min_frames <= self.max_frames:
+            raise InvalidInputError(
+                f"training config: need 1 <= min_frames <= max_frames, got {self.min_frames}..{self.max_frames}"
+            )
+
+    def replace(self, **changes: Any) -> "TrainingConfig":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any], source: str = "training config") -> "TrainingConfig":
+        values = dict(values)
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise FileFormatError(
+                source, f"unknown training setting(s) {unknown}; known settings are {sorted(known)}"
+            )
+        duration = values.pop("duration", {})
+        if isinstance(duration, dict):
+            known_duration = {f.name for f in dataclasses.fields(DurationTrainingConfig)}
+            bad = sorted(set(duration) - known_duration)
+            if bad:
+                raise FileFormatError(
+                    source, f"unknown duration setting(s) {bad}; known are {sorted(known_duration)}"
+                )
+            duration = DurationTrainingConfig(**duration)
+        try:
+            return cls(duration=duration, **values)
+        except TypeError as error:
+            raise FileFormatError(source, f"bad training setting: {error}") from error
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> "TrainingConfig":
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as error:
+            raise FileFormatError(path, f"cannot read the training config ({error.strerror})") from error
+        try:
+            values = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise FileFormatError(path, f"not valid JSON: {error.msg}", line=error.lineno) from error
+        if not isinstance(values, dict):
+            raise FileFormatError(path, "a training config must be a JSON object of settings")
+        return cls.from_dict(values, source=str(path))
+
+    def write_json(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
