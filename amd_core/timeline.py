@@ -148,6 +148,8 @@ class Segment:
 class Settings:
     fps: int = FPS
     model: str = DEFAULT_MODEL
+    # Hash of the checkpoint the takes were made with, so a project can tell it changed.
+    model_hash: str = ""
 
 
 @dataclass(frozen=True)
