@@ -19,11 +19,10 @@ from psygnal import Signal
 
 from amd_core.errors import InvalidInputError
 
+from amd_core.generation.requests import MAX_FRAMES, MIN_FRAMES
+
 FEATURE_DIM = 263
 FPS = 20
-# HumanML3D clips hold 40..196 joint frames; the duration predictor covers 40..200.
-MIN_FRAMES = 40
-MAX_FRAMES = 196
 # Shown (and used for layout) while a segment on "auto" has no prediction yet: 6 seconds.
 FALLBACK_FRAMES = 120
 DEFAULT_MODEL = "default"
@@ -133,9 +132,12 @@ class Segment:
 
     @property
     def display_frames(self) -> int:
-        """Joint frames the block covers: the motion's when there is one, else requested/predicted."""
+        """Frames the block covers: the motion's when there is one, else requested/predicted.
+
+        Frames count feature rows, as the generator does: a take of F rows plays F frames.
+        """
         if self.take is not None:
-            return self.take.feature_rows + 1
+            return self.take.feature_rows
         if self.frames is not None:
             return self.frames
         return self.predicted_frames or FALLBACK_FRAMES
@@ -238,7 +240,7 @@ class Timeline:
         raise InvalidInputError(f"no segment with id {segment_id!r} on this timeline")
 
     def start_frames(self) -> list[int]:
-        """First joint frame of each segment on the global time line (segments share no frame)."""
+        """First frame of each segment on the global time line (segments share no frame)."""
         starts, cursor = [], 0
         for segment in self._segments:
             starts.append(cursor)

@@ -68,10 +68,10 @@ def test_timing_follows_the_motion_once_there_is_one():
     assert timeline.start_frames() == [0, 80]
     assert timeline.total_frames() == 180
     timeline.add_take(0, make_take(rows=63))
-    # a motion of 63 feature rows decodes to 64 joint frames
-    assert timeline.start_frames() == [0, 64]
-    assert timeline.segment_at_frame(63.9) == 0
-    assert timeline.segment_at_frame(64) == 1
+    # the motion's length wins over the requested one
+    assert timeline.start_frames() == [0, 63]
+    assert timeline.segment_at_frame(62.9) == 0
+    assert timeline.segment_at_frame(63) == 1
     assert timeline.segment_at_frame(10_000) == 1
 
 
