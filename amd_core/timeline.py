@@ -18,7 +18,6 @@ import numpy as np
 from psygnal import Signal
 
 from amd_core.errors import InvalidInputError
-
 from amd_core.generation.requests import MAX_FRAMES, MIN_FRAMES
 
 FEATURE_DIM = 263
