@@ -1,0 +1,113 @@
+"""Training objective of AMD: x0 prediction with the paper's motion terms (Eq. 8-13).
+
+    terms = training_losses(model, schedule, x0, cond, LossWeights(), generator=g)
+    terms["total"].backward()      # also "height", "positions", "rotations", "velocities", "foot"
+
+Each term is the squared error of one part of the 263-d feature row, averaged over its
+numbers and over the valid frames of the batch (frame_mask): height = root_y (Eq. 8),
+positions = ric (Eq. 9), rotations = rot6d (Eq. 10), velocities = root angular velocity +
+root linear velocity + local joint velocities, three averages summed (Eq. 11), foot = foot
+contacts (Eq. 12); total = the weighted sum (Eq. 13). Averaging over each part's numbers
+keeps the terms comparable whatever their width, so the weights mean what they say.
+`training_losses` draws the timestep, the noise and the unconditional rows (a share
+`model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import torch
+
+from amd_core.diffusion.schedule import GaussianSchedule
+from amd_core.errors import InvalidInputError
+from amd_core.features import FeatureLayout
+from amd_core.model.condition import DenoiserCondition
+from amd_core.model.denoiser import AmdDenoiser
+
+LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot")
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """The lambdas of Eq. 13."""
+
+    height: float = 1.0
+    positions: float = 1.0
+    rotations: float = 1.0
+    velocities: float = 1.0
+    foot: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in LOSS_TERMS:
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or value < 0:
+                raise InvalidInputError(f"LossWeights.{name} must be a number >= 0, got {value!r}")
+
+    def to_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "LossWeights":
+        unknown = sorted(set(data) - set(LOSS_TERMS))
+        if unknown:
+            raise InvalidInputError(f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)}")
+        return cls(**dict(data))
+
+
+def _masked_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, part: slice) -> torch.Tensor:
+    diff = (pred[..., part] - target[..., part]).float()
+    per_frame = diff.pow(2).mean(dim=-1)
+    return (per_frame * weight).sum() / weight.sum().clamp_min(1.0)
+
+
+def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
+                      weights: LossWeights = LossWeights()) -> dict[str, torch.Tensor]:
+    """The named terms of Eq. 8-12 and their weighted total, over valid frames only."""
+    if pred.shape != target.shape or pred.shape[-1] != 263:
+        raise InvalidInputError(
+            f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, 263)")
+    if frame_mask.shape != pred.shape[:2]:
+        raise InvalidInputError(f"frame_mask {tuple(frame_mask.shape)} must be {tuple(pred.shape[:2])}")
+    weight = frame_mask.to(torch.float32)
+    layout = FeatureLayout
+    terms = {
+        "height": _masked_mse(pred, target, weight, layout.root_y),
+        "positions": _masked_mse(pred, target, weight, layout.ric),
+        "rotations": _masked_mse(pred, target, weight, layout.rot6d),
+        "velocities": (_masked_mse(pred, target, weight, layout.root_rot_vel)
+                       + _masked_mse(pred, target, weight, layout.root_lin_vel)
+                       + _masked_mse(pred, target, weight, layout.local_vel)),
+        "foot": _masked_mse(pred, target, weight, layout.foot_contact),
+    }
+    terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS)
+    return terms
+
+
+def training_losses(
+    model: AmdDenoiser,
+    schedule: GaussianSchedule,
+    x0: torch.Tensor,
+    cond: DenoiserCondition,
+    weights: LossWeights = LossWeights(),
+    generator: torch.Generator | None = None,
+    *,
+    t: torch.Tensor | None = None,
+    noise: torch.Tensor | None = None,
+) -> dict[str, torch.Tensor]:
+    """Noise x0 (B,F,263, normalised) to a random timestep, predict it back, score the prediction."""
+    b, device = x0.shape[0], x0.device
+    if x0.shape[:2] != cond.frame_mask.shape:
+        raise InvalidInputError(
+            f"motion {tuple(x0.shape)} does not match the condition's frame_mask {tuple(cond.frame_mask.shape)}")
+    if t is None:
+        t = schedule.sample_timesteps(b, generator, device)
+    if noise is None:
+        noise = torch.randn(x0.shape, generator=generator, device=device, dtype=x0.dtype)
+    drop = torch.rand(b, generator=generator, device=device) < model.config.cond_drop_prob
+    cond = cond.with_drop(cond.drop | drop)
+    x_t = schedule.q_sample(x0, t, noise)
+    pred = model(x_t, t, cond, generator=generator)
+    return motion_loss_terms(pred, x0, cond.frame_mask, weights)
