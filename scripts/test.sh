@@ -6,5 +6,5 @@ cd "$(dirname "$0")/.."
 source scripts/setup_env.sh
 ensure_system_packages
 ensure_venv
-.venv/bin/lint-imports --config pyproject.toml
+.venv/bin/lint-imports pyproject.toml
 exec .venv/bin/python -m pytest "$@"
