@@ -45,7 +45,7 @@ class GaussianSchedule:
 
     def alpha_bar(self, t: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
         """alpha_bar at integer timesteps t (B,), shaped (B, 1, ..., 1) to broadcast over `like`."""
-        table = torch.as_tensor(self.alphas_cumprod, device=like.device)
+        table = torch.tensor(self.alphas_cumprod, device=like.device)  # a copy: the array is read-only
         values = table[t.to(device=like.device, dtype=torch.long)].to(like.dtype)
         return values.reshape(-1, *([1] * (like.ndim - 1)))
 
