@@ -427,6 +427,10 @@ class Timeline:
         self.structure_changed.emit()
         self.changed.emit()
 
+    def next_seed(self) -> int:
+        """A seed no segment uses yet, for a new segment."""
+        return self._next_seed(None)
+
     def _next_seed(self, seed: int | None) -> int:
         if seed is not None:
             return int(seed)
