@@ -2,6 +2,7 @@
 
 API:
   make_text_encoder(spec: dict | str) -> TextEncoder      "minilm" (default) or {"id": "clip", ...}
+  text_encoder_dim(spec) -> int                           without loading weights
   TextEncoder: .id, .dim, .max_tokens, .device, .spec(), .cache_id,
                .encode(list[str]) -> EncodedTexts(embeddings (N, dim) float32, truncated)
   CachedTextEncoder(inner, max_entries, folder)           LRU in memory, optional disk cache
@@ -14,7 +15,7 @@ An empty prompt raises `amd_core.errors.InvalidInputError`; missing weights rais
 
 from amd_core.text.cache import CachedTextEncoder
 from amd_core.text.encoder import EncodedTexts, PromptTruncatedWarning, TextEncoder, validate_prompts
-from amd_core.text.factory import ENCODER_IDS, make_text_encoder
+from amd_core.text.factory import ENCODER_IDS, make_text_encoder, text_encoder_dim
 
 DEFAULT_TEXT_ENCODER = "minilm"
 
@@ -26,5 +27,6 @@ __all__ = [
     "PromptTruncatedWarning",
     "TextEncoder",
     "make_text_encoder",
+    "text_encoder_dim",
     "validate_prompts",
 ]

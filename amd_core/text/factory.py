@@ -18,7 +18,7 @@ ENCODER_IDS = ("minilm", "clip")
 DEFAULT_CACHE_SIZE = 1024
 
 
-def make_text_encoder(spec: dict | str) -> TextEncoder:
+def _spec_dict(spec: dict | str) -> dict:
     if isinstance(spec, str):
         spec = {"id": spec}
     if not isinstance(spec, dict) or "id" not in spec:
@@ -26,15 +26,35 @@ def make_text_encoder(spec: dict | str) -> TextEncoder:
             f"a text encoder spec is a name or a dict with an 'id' ({', '.join(ENCODER_IDS)}), "
             f"got {spec!r}"
         )
-    options = dict(spec)
+    if spec["id"] not in ENCODER_IDS:
+        raise InvalidInputError(
+            f"unknown text encoder {spec['id']!r}: use one of {', '.join(ENCODER_IDS)}"
+        )
+    return dict(spec)
+
+
+def text_encoder_dim(spec: dict | str) -> int:
+    """The embedding size an encoder spec gives, known without loading any weights."""
+    spec = _spec_dict(spec)
+    if spec["id"] == "minilm":
+        from amd_core.text.minilm import MiniLMTextEncoder
+
+        return MiniLMTextEncoder.dim
+    import open_clip
+
+    model = spec.get("model", "ViT-B-32")
+    config = open_clip.get_model_config(model)
+    if config is None:
+        raise InvalidInputError(f"open_clip has no model {model!r}: use 'ViT-B-32'")
+    return int(config["embed_dim"])
+
+
+def make_text_encoder(spec: dict | str) -> TextEncoder:
+    options = _spec_dict(spec)
     kind = options.pop("id")
     cache_size = int(options.pop("cache_size", DEFAULT_CACHE_SIZE))
     cache_folder = options.pop("cache_folder", None)
     allowed = {"minilm": {"device", "folder"}, "clip": {"device", "model", "pretrained", "weights_path"}}
-    if kind not in allowed:
-        raise InvalidInputError(
-            f"unknown text encoder {kind!r}: use one of {', '.join(ENCODER_IDS)}"
-        )
     unknown = set(options) - allowed[kind]
     if unknown:
         raise InvalidInputError(
