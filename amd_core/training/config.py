@@ -20,10 +20,11 @@ from amd_core.errors import FileFormatError, InvalidInputError
 class DurationTrainingConfig:
     """How the duration predictor is fitted on (prompt embedding, length) pairs."""
 
-    steps: int = 2000
-    batch_size: int = 256
+    batch_size: int = 128
     learning_rate: float = 1e-3
-    weight_decay: float = 1e-4
+    weight_decay: float = 1e-2
+    max_epochs: int = 300
+    patience: int = 20
 
 
 @dataclass(frozen=True)

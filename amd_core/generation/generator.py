@@ -1,0 +1,203 @@
+"""Timelines of prompts -> motion, segment by segment, as plain Python generators.
+
+    generator = Generator.from_checkpoint(load_checkpoint("default"), steps=50)
+    for item in generator.generate_timeline([SegmentRequest("a person walks"), ...]):
+        if isinstance(item, Progress): show(item.preview_features)
+        else: keep(item)                      # a SegmentResult
+    # closing the loop (break, .close()) cancels between two sampling steps
+
+Each segment is conditioned on its prompt and, from the second on, on the previous segment's
+prompt and its last P frames (P = the model's `max_past_frames`). All randomness of a segment
+comes from a torch.Generator seeded with the request's seed, so the same seed, prompt, length
+and previous segment give the same motion bit for bit, and regenerating segment i from a held
+segment i-1 reproduces the conditions it saw.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+
+from amd_core.diffusion.guidance import DEFAULT_GUIDANCE
+from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, sample_progressive
+from amd_core.errors import CheckpointError, InvalidInputError
+from amd_core.model.condition import DenoiserCondition
+from amd_core.model.denoiser import AmdDenoiser
+from amd_core.normalizer import Normalizer
+from amd_core.generation.requests import (
+    MAX_FRAMES,
+    MIN_FRAMES,
+    DurationEstimate,
+    Progress,
+    SegmentRequest,
+    SegmentResult,
+    check_prompt,
+)
+from amd_core.text.encoder import TextEncoder
+
+GenerationItem = Progress | SegmentResult
+
+
+class Generator:
+    """A loaded model with its sampling settings; see the module docstring."""
+
+    def __init__(
+        self,
+        model: AmdDenoiser,
+        normalizer: Normalizer,
+        text_encoder: TextEncoder,
+        duration_predictor: Any | None = None,
+        *,
+        steps: int = DEFAULT_STEPS,
+        guidance: float = DEFAULT_GUIDANCE,
+        sampler: str = "amd",
+        dtype: torch.dtype | None = None,
+        device: torch.device | str = "cpu",
+    ):
+        if sampler not in SAMPLERS:
+            raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)}")
+        if not isinstance(steps, int) or steps < 1:
+            raise InvalidInputError(f"the number of sampling steps must be a whole number >= 1, got {steps!r}")
+        if text_encoder.dim != model.config.text_dim:
+            raise CheckpointError(
+                f"the text encoder {text_encoder.id!r} makes {text_encoder.dim}-d embeddings but the "
+                f"model expects {model.config.text_dim}-d: load the encoder named in the checkpoint"
+            )
+        self.device = torch.device(device)
+        self.model = model.to(self.device).eval()
+        self.normalizer = normalizer
+        self.text_encoder = text_encoder
+        self.duration_predictor = duration_predictor
+        self.steps = steps
+        self.guidance = float(guidance)
+        self.sampler = sampler
+        self.dtype = dtype
+
+    @classmethod
+    def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
+        """From `amd_core.checkpoint.load_checkpoint`'s result."""
+        return cls(
+            checkpoint.model,
+            checkpoint.normalizer,
+            checkpoint.text_encoder,
+            getattr(checkpoint, "duration_predictor", None),
+            **settings,
+        )
+
+    @property
+    def past_frames(self) -> int:
+        return self.model.config.max_past_frames
+
+    @property
+    def max_frames(self) -> int:
+        return min(self.model.config.max_frames, MAX_FRAMES)
+
+    # -- inputs -------------------------------------------------------------------------------
+
+    def embed(self, prompts: Sequence[str]) -> torch.Tensor:
+        return self.text_encoder.encode([check_prompt(p) for p in prompts]).embeddings.to(self.device)
+
+    def predict_duration(self, prompt: str) -> DurationEstimate:
+        """The duration predictor's frames for `prompt`, with its distribution."""
+        if self.duration_predictor is None:
+            raise CheckpointError(
+                "this checkpoint has no duration predictor: give the segment a length in frames "
+                f"({MIN_FRAMES}..{MAX_FRAMES})"
+            )
+        prediction = self.duration_predictor.predict(self.embed([prompt]))
+        frames = int(np.clip(int(prediction.frames[0]), MIN_FRAMES, self.max_frames))
+        return DurationEstimate(
+            frames=frames,
+            probabilities=np.asarray(prediction.probabilities[0], dtype=np.float32),
+            class_frames=np.asarray(prediction.class_frames, dtype=np.int64),
+        )
+
+    def _past(self, previous: SegmentResult) -> torch.Tensor:
+        """The previous segment's last P frames, normalised, (1, P', 263) with P' <= P."""
+        tail = np.asarray(previous.features[-self.past_frames :], dtype=np.float32)
+        return self.normalizer.normalize(torch.from_numpy(tail)).to(self.device)[None]
+
+    def condition(self, prompt: str, frames: int, previous: SegmentResult | None) -> DenoiserCondition:
+        text = self.embed([prompt])
+        if previous is None or self.past_frames == 0:
+            return DenoiserCondition.create(text, frames)
+        return DenoiserCondition.create(
+            text, frames, prev_text=self.embed([previous.prompt]), prev_motion=self._past(previous)
+        )
+
+    def _check_frames(self, frames: int) -> None:
+        if frames > self.max_frames:
+            raise InvalidInputError(
+                f"{frames} frames is longer than this model generates ({self.max_frames}); "
+                "split the motion into several segments"
+            )
+
+    def _denormalised(self, x0: torch.Tensor) -> np.ndarray:
+        return self.normalizer.denormalize(x0.float()).cpu().numpy().astype(np.float32)
+
+    # -- sampling -----------------------------------------------------------------------------
+
+    def _sample(
+        self,
+        cond: DenoiserCondition,
+        seed: int,
+        segment_index: int,
+        inpaint: Inpaint | None = None,
+    ) -> Iterator[Progress | np.ndarray]:
+        """Progress per step, then the final features (F, 263) denormalised."""
+        generator = torch.Generator(device=self.device).manual_seed(int(seed))
+        last = None
+        for last in sample_progressive(
+            self.model, cond, cond.frames, self.steps, self.guidance, self.sampler, generator,
+            inpaint, dtype=self.dtype,
+        ):
+            if not bool(torch.isfinite(last.x0).all()):
+                raise CheckpointError(
+                    f"the model produced NaN or infinite motion at step {last.step} of segment "
+                    f"{segment_index}: the checkpoint is broken; retrain it or load another"
+                )
+            yield Progress(segment_index, last.step, last.total, last.t, self._denormalised(last.x0[0]))
+        yield self._denormalised(last.x0[0])
+
+    def generate_segment(
+        self, request: SegmentRequest, previous: SegmentResult | None = None, index: int = 0
+    ) -> Iterator[GenerationItem]:
+        """Progress for every sampling step, then the SegmentResult."""
+        duration = None
+        frames = request.frames
+        if frames is None:
+            duration = self.predict_duration(request.prompt)
+            frames = duration.frames
+        self._check_frames(frames)
+        cond = self.condition(request.prompt, frames, previous)
+        for item in self._sample(cond, request.seed, index):
+            if isinstance(item, Progress):
+                yield item
+            else:
+                yield SegmentResult(index, request.prompt, request.seed, frames, item, duration)
+
+    def generate_timeline(
+        self,
+        requests: Sequence[SegmentRequest],
+        start: int = 0,
+        held: Sequence[SegmentResult] = (),
+    ) -> Iterator[GenerationItem]:
+        """Generates segments `start`.. in order; `held` are the kept results of 0..start-1."""
+        if not 0 <= start < len(requests):
+            raise InvalidInputError(
+                f"start={start} is not a segment of this timeline of {len(requests)} segment(s)"
+            )
+        if start > 0 and len(held) < start:
+            raise InvalidInputError(
+                f"regenerating from segment {start} needs the results of segments 0..{start - 1} "
+                f"as `held`, got {len(held)}"
+            )
+        previous = held[start - 1] if start > 0 else None
+        for index in range(start, len(requests)):
+            for item in self.generate_segment(requests[index], previous, index):
+                if isinstance(item, SegmentResult):
+                    previous = item
+                yield item

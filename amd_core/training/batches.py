@@ -1,0 +1,154 @@
+"""Training batches: single segments and (previous, current) pairs mixed, as model inputs.
+
+A batch is padded to its longest segment (frame_mask marks the valid frames); the past
+condition is the previous segment's last P frames, right-aligned and padded at the start,
+exactly as the generator passes it at inference. Single segments in the same batch carry an
+empty past (has_past False), so one batch trains both the first segment of a timeline and
+its continuations. Captions become rows of the precomputed embedding table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from amd_core.model.condition import DenoiserCondition
+
+
+@dataclass(frozen=True)
+class TrainingItem:
+    """One sample: normalised motion (F, 263) and its caption, with the previous segment's."""
+
+    motion: np.ndarray
+    caption: str
+    prev_motion: np.ndarray | None = None
+    prev_caption: str | None = None
+
+
+@dataclass(frozen=True)
+class TrainingBatch:
+    x0: torch.Tensor  # (B, F, 263) normalised, zero on padding
+    cond: DenoiserCondition
+
+    def to(self, device: torch.device) -> "TrainingBatch":
+        return TrainingBatch(self.x0.to(device), self.cond.to(device))
+
+
+def assemble_batch(
+    items: Sequence[TrainingItem],
+    caption_rows: dict[str, int],
+    embeddings: torch.Tensor,
+    past_frames: int,
+) -> TrainingBatch:
+    """Pads, stacks and looks up the text embeddings of `items`."""
+    batch = len(items)
+    dim = items[0].motion.shape[-1]
+    lengths = [item.motion.shape[0] for item in items]
+    frames = max(lengths)
+    x0 = np.zeros((batch, frames, dim), dtype=np.float32)
+    prev = np.zeros((batch, past_frames, dim), dtype=np.float32)
+    prev_mask = np.zeros((batch, past_frames), dtype=bool)
+    has_past = np.zeros(batch, dtype=bool)
+    text_rows = np.empty(batch, dtype=np.int64)
+    prev_rows = np.full(batch, -1, dtype=np.int64)
+    for row, item in enumerate(items):
+        x0[row, : lengths[row]] = item.motion
+        text_rows[row] = caption_rows[item.caption]
+        if item.prev_motion is not None and past_frames > 0:
+            tail = item.prev_motion[-past_frames:]
+            prev[row, past_frames - len(tail) :] = tail
+            prev_mask[row, past_frames - len(tail) :] = True
+            has_past[row] = True
+            prev_rows[row] = caption_rows[item.prev_caption]
+    text = embeddings[torch.from_numpy(text_rows)]
+    prev_text = torch.zeros_like(text)
+    with_past = torch.from_numpy(has_past)
+    if bool(with_past.any()):
+        prev_text[with_past] = embeddings[torch.from_numpy(prev_rows[has_past])]
+    # A batch without any past still needs one (fully masked) past frame so shapes stay fixed per P.
+    cond = DenoiserCondition(
+        text=text,
+        prev_text=prev_text,
+        prev_motion=torch.from_numpy(prev),
+        frame_mask=torch.arange(frames)[None, :] < torch.tensor(lengths)[:, None],
+        prev_mask=torch.from_numpy(prev_mask),
+        has_past=with_past,
+        drop=torch.zeros(batch, dtype=torch.bool),
+    )
+    return TrainingBatch(torch.from_numpy(x0), cond)
+
+
+def crop(motion: np.ndarray, frames: int, generator: torch.Generator) -> np.ndarray:
+    """A random window of `frames` rows (the whole motion when it is not longer)."""
+    if motion.shape[0] <= frames:
+        return motion
+    start = int(torch.randint(0, motion.shape[0] - frames + 1, (1,), generator=generator))
+    return motion[start : start + frames]
+
+
+@dataclass(frozen=True)
+class Clip:
+    """One segment of a split: normalised motion (F, 263) and the captions that describe it."""
+
+    motion: np.ndarray
+    captions: tuple[str, ...]
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class ClipPair:
+    """Two consecutive segments: `previous` leads straight into `current`."""
+
+    previous: Clip
+    current: Clip
+
+
+@dataclass(frozen=True)
+class SegmentPool:
+    """What one split offers: single clips and consecutive pairs."""
+
+    clips: tuple[Clip, ...]
+    pairs: tuple[ClipPair, ...]
+
+    def captions(self) -> set[str]:
+        every = {c for clip in self.clips for c in clip.captions}
+        for pair in self.pairs:
+            every.update(pair.previous.captions)
+            every.update(pair.current.captions)
+        return every
+
+
+def _pick(options: Sequence, generator: torch.Generator):
+    return options[int(torch.randint(0, len(options), (1,), generator=generator))]
+
+
+def sample_items(
+    pool: SegmentPool,
+    batch_size: int,
+    pair_fraction: float,
+    min_frames: int,
+    max_frames: int,
+    generator: torch.Generator,
+) -> list[TrainingItem]:
+    """A batch of items, a share `pair_fraction` of them continuations, all drawn from `generator`.
+
+    One crop length per batch (a multiple of 4 in min..max frames) keeps padding small while
+    every length the model must generate is trained; a current segment of a pair is cut at its
+    end only, so that it still starts where its previous segment stops.
+    """
+    units = torch.randint(min_frames // 4, max_frames // 4 + 1, (1,), generator=generator)
+    length = int(units) * 4
+    draws = torch.rand(batch_size, generator=generator)
+    items = []
+    for draw in draws.tolist():
+        if pool.pairs and (draw < pair_fraction or not pool.clips):
+            pair = _pick(pool.pairs, generator)
+            items.append(TrainingItem(pair.current.motion[:length], _pick(pair.current.captions, generator),
+                                      pair.previous.motion, _pick(pair.previous.captions, generator)))
+        else:
+            clip = _pick(pool.clips, generator)
+            items.append(TrainingItem(crop(clip.motion, length, generator), _pick(clip.captions, generator)))
+    return items

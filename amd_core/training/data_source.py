@@ -1,0 +1,142 @@
+"""A HumanML3D-format folder as training pools: normalised clips with captions, and pairs.
+
+Reads `train.txt` / `val.txt`, `new_joint_vecs/<name>.npy`, `texts/<name>.txt` (HumanML3D's
+`caption#tokens#start#end` lines: a caption with a time span describes only that span),
+`Mean.npy` / `Std.npy`, and the folder's pairs of consecutive segments when it has them.
+Clips shorter than `min_frames` are left out (the model never generates them).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from amd_core.errors import FileFormatError, InvalidInputError
+from amd_core.normalizer import Normalizer
+from amd_core.training.batches import Clip, ClipPair, SegmentPool
+
+FPS = 20
+
+
+@dataclass(frozen=True)
+class TrainingData:
+    train: SegmentPool
+    val: SegmentPool
+    normalizer: Normalizer
+    data_id: str
+    licence: str
+
+    def duration_pairs(self, split: str) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """(caption, frames, group) of every captioned clip of a split, for the duration predictor."""
+        pool = self.train if split == "train" else self.val
+        captions, frames, groups = [], [], []
+        for index, clip in enumerate(pool.clips):
+            for caption in clip.captions:
+                captions.append(caption)
+                frames.append(clip.motion.shape[0])
+                groups.append(index)
+        return captions, np.asarray(frames, dtype=np.int64), np.asarray(groups, dtype=np.int64)
+
+
+def _split_names(folder: Path, split: str) -> list[str]:
+    path = folder / f"{split}.txt"
+    if not path.is_file():
+        raise FileFormatError(path, f"the {split} split list is missing: is {folder} a HumanML3D-format folder?")
+    return [line.strip() for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+
+
+def read_captions(path: Path) -> list[tuple[str, float, float]]:
+    """(caption, start seconds, end seconds) of each line; 0, 0 means the whole clip."""
+    entries = []
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = line.split("#")
+        if len(parts) < 4:
+            raise FileFormatError(path, "expected 'caption#tokens#start#end'", line=number)
+        try:
+            start, end = float(parts[2] or 0.0), float(parts[3] or 0.0)
+        except ValueError as error:
+            raise FileFormatError(path, f"bad time span {parts[2]!r}..{parts[3]!r}", line=number) from error
+        start, end = (0.0, 0.0) if np.isnan(start) or np.isnan(end) else (start, end)
+        entries.append((parts[0].strip(), start, end))
+    return entries
+
+
+def _clips_of(folder: Path, name: str, normalizer: Normalizer, min_frames: int) -> list[Clip]:
+    motion_path = folder / "new_joint_vecs" / f"{name}.npy"
+    text_path = folder / "texts" / f"{name}.txt"
+    if not motion_path.is_file() or not text_path.is_file():
+        return []
+    motion = np.load(motion_path).astype(np.float32)
+    if motion.ndim != 2 or motion.shape[1] != 263:
+        raise FileFormatError(motion_path, f"expected (frames, 263) features, got shape {motion.shape}")
+    normalised = normalizer.normalize(motion).astype(np.float32)
+    whole: list[str] = []
+    spans: dict[tuple[int, int], list[str]] = {}
+    for caption, start, end in read_captions(text_path):
+        if not caption:
+            continue
+        if start == 0.0 and end == 0.0:
+            whole.append(caption)
+        else:
+            spans.setdefault((int(start * FPS), int(end * FPS)), []).append(caption)
+    clips = []
+    if whole and len(normalised) >= min_frames:
+        clips.append(Clip(normalised, tuple(whole), name))
+    for (start, end), captions in sorted(spans.items()):
+        part = normalised[start:end]
+        if len(part) >= min_frames:
+            clips.append(Clip(part, tuple(captions), f"{name}@{start}-{end}"))
+    return clips
+
+
+def _read_pairs(folder: Path, names: set[str], clips: dict[str, Clip]) -> list[ClipPair]:
+    """Pairs listed in `pairs.json` whose both segments belong to this split."""
+    path = folder / "pairs.json"
+    if not path.is_file():
+        return []
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise FileFormatError(path, f"not valid JSON: {error.msg}", line=error.lineno) from error
+    pairs = []
+    for entry in document.get("pairs", document if isinstance(document, list) else []):
+        previous, current = entry.get("previous"), entry.get("current")
+        if previous in names and current in names and previous in clips and current in clips:
+            pairs.append(ClipPair(clips[previous], clips[current]))
+    return pairs
+
+
+def _licence(folder: Path) -> tuple[str, str]:
+    info_path = folder / "dataset.json"
+    if info_path.is_file():
+        info = json.loads(info_path.read_text(encoding="utf-8"))
+        return str(info.get("id", folder.name)), str(info.get("license", info.get("licence", "unknown")))
+    return folder.name, "unknown"
+
+
+def load_training_data(folder: str | Path, min_frames: int = 40) -> TrainingData:
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InvalidInputError(f"the dataset folder {folder} does not exist: build one with `amd data build`")
+    normalizer = Normalizer.from_folder(folder)
+    pools = {}
+    for split in ("train", "val"):
+        names = _split_names(folder, split)
+        by_name: dict[str, Clip] = {}
+        clips: list[Clip] = []
+        for name in names:
+            found = _clips_of(folder, name, normalizer, min_frames)
+            clips.extend(found)
+            if found:
+                by_name[name] = found[0]
+        pools[split] = SegmentPool(tuple(clips), tuple(_read_pairs(folder, set(names), by_name)))
+    if not pools["train"].clips:
+        raise InvalidInputError(
+            f"{folder} has no training clip of at least {min_frames} frames with a caption: check its texts/ folder")
+    data_id, licence = _licence(folder)
+    return TrainingData(pools["train"], pools["val"], normalizer, data_id, licence)
