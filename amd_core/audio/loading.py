@@ -1,0 +1,63 @@
+"""Loading audio files (WAV, FLAC, OGG through soundfile; MP3 and others through librosa)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from amd_core.errors import FileFormatError
+
+SUPPORTED_SUFFIXES = (".wav", ".flac", ".ogg", ".mp3")
+SILENCE_RMS = 1e-4  # below this the whole track is treated as silent
+
+
+@dataclass(frozen=True)
+class Audio:
+    """Mono samples in [-1, 1] at `sample_rate` Hz."""
+
+    samples: np.ndarray
+    sample_rate: int
+    source: str = ""
+
+    @property
+    def seconds(self) -> float:
+        return len(self.samples) / self.sample_rate
+
+    def excerpt(self, start_seconds: float = 0.0, seconds: float | None = None) -> "Audio":
+        first = max(0, int(round(start_seconds * self.sample_rate)))
+        last = len(self.samples) if seconds is None else first + int(round(seconds * self.sample_rate))
+        if first >= len(self.samples):
+            raise FileFormatError(
+                self.source or "audio",
+                f"the excerpt starts at {start_seconds:.2f} s but the track is only {self.seconds:.2f} s long",
+            )
+        return Audio(self.samples[first:last], self.sample_rate, self.source)
+
+
+def load_audio(path: str | Path, sample_rate: int | None = None) -> Audio:
+    """Read an audio file as mono, resampled to `sample_rate` when given.
+
+    Raises FileFormatError when the file is missing, unreadable, empty or silent.
+    """
+    import librosa
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileFormatError(path, "no such audio file")
+    if path.suffix.lower() not in SUPPORTED_SUFFIXES:
+        raise FileFormatError(
+            path, f"unsupported audio type {path.suffix!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}"
+        )
+    try:
+        samples, rate = librosa.load(str(path), sr=sample_rate, mono=True)
+    except Exception as error:  # soundfile and audioread raise many unrelated types
+        raise FileFormatError(path, f"cannot decode the audio ({type(error).__name__}: {error})") from None
+    if samples.size == 0:
+        raise FileFormatError(path, "the file holds no audio samples")
+    if not np.isfinite(samples).all():
+        raise FileFormatError(path, "the audio holds NaN or infinite samples")
+    if float(np.sqrt(np.mean(samples.astype(np.float64) ** 2))) < SILENCE_RMS:
+        raise FileFormatError(path, "the track is silent: there is no music to follow")
+    return Audio(samples.astype(np.float32), int(rate), str(path))

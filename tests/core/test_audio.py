@@ -1,0 +1,96 @@
+"""Music features: shape, frame alignment with motion, determinism; beats; bad audio."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import soundfile
+
+from amd_core.audio.beats import beat_align_score, motion_beats
+from amd_core.audio.features import MUSIC_FEATURE_DIM, MusicFeatureLayout, music_features
+from amd_core.audio.loading import load_audio
+from amd_core.errors import FileFormatError, InvalidInputError
+
+
+def click_track(path, bpm: float, seconds: float, rate: int = 22050, first_beat: float = 0.5):
+    """A tone with a percussive click on every beat, starting at `first_beat` seconds."""
+    t = np.arange(int(rate * seconds)) / rate
+    samples = 0.1 * np.sin(2 * np.pi * 330 * t)
+    click = np.random.default_rng(0).normal(0, 0.8, 600) * np.exp(-np.arange(600) / 120)
+    beats = np.arange(first_beat, seconds - 0.05, 60.0 / bpm)
+    for beat in beats:
+        start = int(beat * rate)
+        samples[start : start + 600] += click[: len(samples) - start]
+    soundfile.write(path, samples.astype(np.float32), rate)
+    return beats
+
+
+@pytest.fixture(scope="module")
+def track(tmp_path_factory):
+    path = tmp_path_factory.mktemp("audio") / "clicks.wav"
+    beats = click_track(path, bpm=120, seconds=6.0)
+    return path, beats
+
+
+def test_features_have_438_columns_at_the_motion_frame_rate(track):
+    path, _ = track
+    analysis = music_features(load_audio(path), fps=20)
+    assert analysis.features.shape == (120, MUSIC_FEATURE_DIM)
+    assert analysis.features.dtype == np.float32
+    assert np.isfinite(analysis.features).all()
+    fixed = music_features(load_audio(path), fps=20, frames=150)
+    assert fixed.features.shape == (150, MUSIC_FEATURE_DIM)
+
+
+def test_onsets_and_beats_land_on_the_clicks_frame_by_frame(track):
+    path, beats_seconds = track
+    analysis = music_features(load_audio(path), fps=20)
+    expected = np.round(beats_seconds * 20).astype(int)
+    onset_frames = np.flatnonzero(analysis.features[:, MusicFeatureLayout.onset_beats][:, 0])
+    # Every click is detected within one motion frame of where it was placed.
+    for frame in expected:
+        assert np.abs(onset_frames - frame).min() <= 1
+    assert abs(analysis.tempo_bpm - 120) < 3
+    for beat in analysis.beat_frames:
+        assert np.abs(expected - beat).min() <= 1
+
+
+def test_features_are_deterministic(track):
+    path, _ = track
+    first = music_features(load_audio(path)).features
+    second = music_features(load_audio(path)).features
+    assert np.array_equal(first, second)
+
+
+def test_silent_missing_and_unsupported_audio_get_clear_errors(tmp_path):
+    silent = tmp_path / "silence.wav"
+    soundfile.write(silent, np.zeros(22050, dtype=np.float32), 22050)
+    with pytest.raises(FileFormatError, match="silent"):
+        load_audio(silent)
+    with pytest.raises(FileFormatError, match="no such audio file"):
+        load_audio(tmp_path / "missing.wav")
+    text = tmp_path / "notes.txt"
+    text.write_text("not audio")
+    with pytest.raises(FileFormatError, match="unsupported audio type"):
+        load_audio(text)
+    broken = tmp_path / "broken.wav"
+    broken.write_bytes(b"RIFF1234WAVEfmt garbage")
+    with pytest.raises(FileFormatError, match="cannot decode"):
+        load_audio(broken)
+
+
+def test_motion_beats_are_speed_minima_and_align_score():
+    frames = np.arange(200)
+    # A joint bouncing with period 20 frames: its speed drops to zero every 10 frames.
+    height = np.abs(np.sin(np.pi * frames / 20))
+    joints = np.zeros((200, 2, 3))
+    joints[:, :, 1] = height[:, None]
+    beats = motion_beats(joints)
+    assert len(beats) > 5
+    assert np.all(np.diff(beats) >= 9)
+    assert beat_align_score(beats, beats) == pytest.approx(1.0)
+    shifted = beat_align_score(beats + 3, beats)
+    assert shifted == pytest.approx(np.exp(-9 / 18))
+    assert beat_align_score(np.array([5]), np.array([])) == 0.0
+    with pytest.raises(InvalidInputError):
+        beat_align_score(np.array([]), beats)
