@@ -1,0 +1,289 @@
+"""The diffusion process: schedule, losses, guidance, the samplers, inpainting, cancelling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from amd_core.diffusion import (GaussianSchedule, GuidedDenoiser, Inpaint, LossWeights,
+                                combine_guidance, motion_loss_terms, sample, sample_progressive,
+                                training_losses)
+from amd_core.errors import InvalidInputError
+from amd_core.features import FeatureLayout
+from amd_core.model import AmdDenoiser, DenoiserCondition, DenoiserConfig
+
+TEXT_DIM = 16
+TINY = DenoiserConfig(text_dim=TEXT_DIM, latent_dim=32, num_layers=2, num_heads=4, ff_dim=64,
+                      dropout=0.0, max_past_frames=12)
+
+
+@pytest.fixture()
+def model() -> AmdDenoiser:
+    torch.manual_seed(0)
+    return AmdDenoiser(TINY).eval()
+
+
+@pytest.fixture()
+def cond() -> DenoiserCondition:
+    g = torch.Generator().manual_seed(1)
+    return DenoiserCondition.create(torch.randn(2, TEXT_DIM, generator=g), 24,
+                                    prev_text=torch.randn(2, TEXT_DIM, generator=g),
+                                    prev_motion=torch.randn(2, 6, 263, generator=g))
+
+
+def _gen(seed: int) -> torch.Generator:
+    return torch.Generator().manual_seed(seed)
+
+
+# --- schedule ---------------------------------------------------------------------------------
+
+def test_linear_schedule_matches_the_closed_form():
+    s = GaussianSchedule()
+    assert s.betas[0] == pytest.approx(1e-4) and s.betas[-1] == pytest.approx(0.02)
+    assert len(s.betas) == 1000
+    assert s.alphas_cumprod[0] == pytest.approx(1 - 1e-4, abs=1e-15)
+    betas = [1e-4 + (0.02 - 1e-4) * i / 999 for i in range(1000)]
+    closed = math.exp(math.fsum(math.log1p(-b) for b in betas))
+    assert s.alphas_cumprod[-1] == pytest.approx(closed, rel=1e-9)
+    assert 3e-5 < s.alphas_cumprod[-1] < 5e-5  # the known 4.04e-5 of DDPM's schedule
+    assert np.all(np.diff(s.alphas_cumprod) < 0)
+
+
+def test_q_sample_has_the_mean_and_spread_of_q_x_t_given_x0():
+    s = GaussianSchedule()
+    x0 = torch.full((4000, 1, 263), 0.7, dtype=torch.float64)
+    for t in (0, 250, 999):
+        noise = torch.randn(x0.shape, generator=_gen(t), dtype=torch.float64)
+        x_t = s.q_sample(x0, torch.full((4000,), t), noise)
+        ab = s.alphas_cumprod[t]
+        assert x_t.mean().item() == pytest.approx(math.sqrt(ab) * 0.7, abs=3e-3)
+        assert x_t.std().item() == pytest.approx(math.sqrt(1 - ab), rel=5e-3, abs=2e-4)
+
+
+def test_respaced_timesteps_are_even_and_span_the_schedule():
+    s = GaussianSchedule()
+    ts = s.timesteps(50)
+    assert len(ts) == len(set(ts)) == 50 and ts[0] == 999 and ts[-1] == 0
+    gaps = -np.diff(ts)
+    assert gaps.min() >= 20 and gaps.max() <= 21
+    assert s.timesteps(1000) == list(range(999, -1, -1))
+    assert s.timesteps(1) == [999]
+    assert s.timesteps(2) == [999, 0]
+    for bad in (0, 1001, 2.5):
+        with pytest.raises(InvalidInputError, match="sampling steps"):
+            s.timesteps(bad)
+
+
+# --- losses -------------------------------------------------------------------------------------
+
+def test_loss_terms_are_zero_for_a_perfect_prediction_and_each_responds_to_its_part():
+    target = torch.randn(2, 10, 263, generator=_gen(0))
+    mask = torch.ones(2, 10, dtype=torch.bool)
+    perfect = motion_loss_terms(target.clone(), target, mask)
+    assert all(v.item() == 0 for v in perfect.values())
+    parts = {"height": [FeatureLayout.root_y], "positions": [FeatureLayout.ric],
+             "rotations": [FeatureLayout.rot6d], "foot": [FeatureLayout.foot_contact],
+             "velocities": [FeatureLayout.root_rot_vel, FeatureLayout.root_lin_vel, FeatureLayout.local_vel]}
+    for term, slices in parts.items():
+        for part in slices:
+            pred = target.clone()
+            pred[..., part] += 0.5
+            terms = motion_loss_terms(pred, target, mask)
+            assert terms[term].item() == pytest.approx(0.25), (term, part)
+            assert terms["total"].item() == pytest.approx(0.25)
+            assert all(terms[o].item() == 0 for o in parts if o != term)
+
+
+def test_loss_ignores_padding_and_follows_the_weights():
+    target = torch.zeros(1, 10, 263)
+    pred = torch.zeros(1, 10, 263)
+    pred[:, 6:] = 9.0  # only padded frames are wrong
+    mask = torch.arange(10)[None] < 6
+    assert motion_loss_terms(pred, target, mask)["total"].item() == 0
+    pred[:, :6, FeatureLayout.ric] = 1.0
+    pred[:, :6, FeatureLayout.root_y] = 1.0
+    weights = LossWeights(positions=3.0, height=0.5)
+    assert motion_loss_terms(pred, target, mask, weights)["total"].item() == pytest.approx(3.5)
+    with pytest.raises(InvalidInputError, match="LossWeights.foot"):
+        LossWeights(foot=-1)
+
+
+def test_training_drops_the_condition_for_its_share_of_rows():
+    torch.manual_seed(0)
+    model = AmdDenoiser(TINY).train()
+    seen = []
+    original = model.encode_context
+
+    def spy(cond, generator=None):
+        seen.append(cond.drop.clone())
+        return original(cond, generator)
+
+    model.encode_context = spy
+    cond = DenoiserCondition.create(torch.randn(2000, TEXT_DIM), 4)
+    terms = training_losses(model, GaussianSchedule(), torch.randn(2000, 4, 263), cond, generator=_gen(0))
+    assert set(terms) == {"height", "positions", "rotations", "velocities", "foot", "total"}
+    assert 0.08 < seen[0].float().mean().item() < 0.12
+
+
+def test_tiny_model_overfits_one_real_batch(reference_clip):
+    torch.manual_seed(0)
+    features = (reference_clip["features"] - reference_clip["mean"]) / reference_clip["std"]
+    clip = torch.as_tensor(features, dtype=torch.float32)
+    # Four windows of 30 frames, each with the 8 frames before it as its past.
+    starts = [10, 50, 90, 130]
+    x0 = torch.stack([clip[s:s + 30] for s in starts])
+    past = torch.stack([clip[s - 8:s] for s in starts])
+    text = torch.randn(4, TEXT_DIM, generator=_gen(5))
+    cond = DenoiserCondition.create(text, 30, prev_text=torch.randn(4, TEXT_DIM, generator=_gen(6)),
+                                    prev_motion=past)
+    model = AmdDenoiser(DenoiserConfig(**{**TINY.to_dict(), "latent_dim": 64, "ff_dim": 128}))
+    schedule = GaussianSchedule()
+    t_eval, noise_eval = torch.tensor([50, 300, 600, 900]), torch.randn(x0.shape, generator=_gen(7))
+
+    def eval_loss():
+        model.eval()
+        with torch.no_grad():
+            return training_losses(model, schedule, x0, cond, t=t_eval, noise=noise_eval,
+                                   generator=_gen(8))["total"].item()
+
+    before = eval_loss()
+    opt = torch.optim.AdamW(model.parameters(), lr=2e-3)
+    g = _gen(9)
+    for _ in range(100):
+        model.train()
+        loss = training_losses(model, schedule, x0, cond, generator=g)["total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    after = eval_loss()
+    assert after < 0.25 * before, (before, after)
+
+
+# --- guidance ----------------------------------------------------------------------------------
+
+def test_guidance_formula_is_eq_14():
+    u, c = torch.tensor([1.0, -2.0]), torch.tensor([3.0, 0.0])
+    torch.testing.assert_close(combine_guidance(u, c, 2.5), torch.tensor([6.0, 3.0]))
+    torch.testing.assert_close(combine_guidance(u, c, 1.0), c)
+    torch.testing.assert_close(combine_guidance(u, c, 0.0), u)
+
+
+def test_guided_denoiser_combines_separate_conditional_and_unconditional_passes(model, cond):
+    x_t = torch.randn(2, 24, 263, generator=_gen(3))
+    t = torch.tensor([700, 40])
+    with torch.no_grad():
+        guided = GuidedDenoiser.prepare(model, cond, 2.5)(x_t, t)
+        expected = -1.5 * model(x_t, t, cond.unconditional()) + 2.5 * model(x_t, t, cond)
+        torch.testing.assert_close(guided, expected, atol=2e-5, rtol=1e-4)
+        torch.testing.assert_close(GuidedDenoiser.prepare(model, cond, 1.0)(x_t, t), model(x_t, t, cond))
+
+
+# --- sampling ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("sampler", ["amd", "ddim"])
+def test_same_seed_same_motion_bit_for_bit_other_seed_other_motion(model, cond, sampler):
+    a = sample(model, cond, 24, steps=8, sampler=sampler, generator=_gen(11))
+    b = sample(model, cond, 24, steps=8, sampler=sampler, generator=_gen(11))
+    c = sample(model, cond, 24, steps=8, sampler=sampler, generator=_gen(12))
+    assert a.shape == (2, 24, 263) and torch.isfinite(a).all()
+    assert torch.equal(a, b)
+    assert (a - c).abs().max() > 1e-3
+
+
+def test_ddim_with_eta_zero_depends_only_on_the_initial_noise(model, cond):
+    noise = torch.randn(2, 24, 263, generator=_gen(4))
+    a = sample(model, cond, 24, steps=6, sampler="ddim", generator=_gen(1), noise=noise, eta=0.0)
+    b = sample(model, cond, 24, steps=6, sampler="ddim", generator=_gen(2), noise=noise, eta=0.0)
+    assert torch.equal(a, b)
+    c = sample(model, cond, 24, steps=6, sampler="ddim", generator=_gen(1), noise=noise, eta=1.0)
+    d = sample(model, cond, 24, steps=6, sampler="ddim", generator=_gen(2), noise=noise, eta=1.0)
+    assert (c - d).abs().max() > 1e-3
+    # The paper's sampler re-diffuses with fresh noise, so it depends on the generator too.
+    e = sample(model, cond, 24, steps=6, sampler="amd", generator=_gen(1), noise=noise)
+    f = sample(model, cond, 24, steps=6, sampler="amd", generator=_gen(2), noise=noise)
+    assert (e - f).abs().max() > 1e-3
+
+
+def test_amd_sampler_step_is_denoise_then_rediffuse(model, cond):
+    """Two steps by hand: x0 at t=999, q_sample to t=0 with the generator's next draw, x0 again."""
+    schedule = GaussianSchedule()
+    g = _gen(21)
+    x_T = torch.randn(2, 24, 263, generator=g)
+    with torch.no_grad():
+        guided = GuidedDenoiser.prepare(model, cond, 2.5)
+        x0_hat = guided(x_T, torch.tensor([999, 999]))
+        x_0 = schedule.q_sample(x0_hat, torch.tensor([0, 0]), torch.randn(x_T.shape, generator=g))
+        expected = guided(x_0, torch.tensor([0, 0]))
+    steps = list(sample_progressive(model, cond, 24, steps=2, generator=_gen(21)))
+    assert [s.t for s in steps] == [999, 0]
+    torch.testing.assert_close(steps[0].x0, x0_hat, atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(steps[1].x0, expected, atol=1e-5, rtol=1e-5)
+
+
+def test_progressive_loop_yields_every_step_and_ends_on_the_result(model, cond):
+    steps = list(sample_progressive(model, cond, 24, steps=5, generator=_gen(0)))
+    assert [(s.step, s.total) for s in steps] == [(i, 5) for i in range(1, 6)]
+    assert [s.t for s in steps] == GaussianSchedule().timesteps(5)
+    assert torch.equal(steps[-1].x0, sample(model, cond, 24, steps=5, generator=_gen(0)))
+    steps[0].x0[0, 0, 0] = 1.0  # a preview is an ordinary tensor the consumer may edit
+
+
+def test_closing_the_loop_mid_way_stops_the_model_work(model, cond):
+    calls = []
+    original = model.denoise
+
+    def counting(*args):
+        calls.append(1)
+        return original(*args)
+
+    model.denoise = counting
+    loop = sample_progressive(model, cond, 24, steps=50, generator=_gen(0))
+    for step in loop:
+        if step.step == 3:
+            break
+    loop.close()
+    assert len(calls) == 3
+    with pytest.raises(StopIteration):
+        next(loop)
+    # Nothing of the loop's inference mode leaks into the caller.
+    assert not torch.is_inference_mode_enabled()
+
+
+@pytest.mark.parametrize("sampler", ["amd", "ddim"])
+def test_inpainting_keeps_the_known_frames_exactly(model, cond, sampler):
+    values = torch.randn(2, 24, 263, generator=_gen(30))
+    known = torch.ones(2, 24, dtype=torch.bool)
+    known[:, 10:14] = False  # a window to refill, as in the Fill baseline
+    for step in sample_progressive(model, cond, 24, steps=6, sampler=sampler, generator=_gen(1),
+                                   inpaint=Inpaint(known, values)):
+        assert torch.equal(step.x0[known], values[known])
+    assert (step.x0[~known] - values[~known]).abs().mean() > 0.1
+
+
+def test_bf16_autocast_sampling_stays_close_to_fp32(model, cond):
+    noise = torch.randn(2, 24, 263, generator=_gen(4))
+    fp32 = sample(model, cond, 24, steps=4, sampler="ddim", noise=noise)
+    bf16 = sample(model, cond, 24, steps=4, sampler="ddim", noise=noise, dtype=torch.bfloat16)
+    assert bf16.dtype == torch.float32
+    assert (bf16 - fp32).abs().mean() < 0.05 * fp32.abs().mean()
+
+
+def test_padded_frames_of_a_mixed_batch_come_out_zero(model):
+    cond = DenoiserCondition.create(torch.randn(2, TEXT_DIM), 24, lengths=[24, 15])
+    out = sample(model, cond, 24, steps=3, generator=_gen(0))
+    assert torch.all(out[1, 15:] == 0) and out[1, :15].abs().mean() > 0.1
+
+
+def test_sampling_refuses_bad_requests(model, cond):
+    with pytest.raises(InvalidInputError, match="unknown sampler"):
+        sample(model, cond, 24, sampler="euler")
+    with pytest.raises(InvalidInputError, match="frames=30"):
+        sample(model, cond, 30)
+    with pytest.raises(InvalidInputError, match="Inpaint needs values"):
+        sample(model, cond, 24, inpaint=Inpaint(torch.ones(2, 24, dtype=torch.bool), torch.zeros(2, 20, 263)))
+    model.train()
+    with pytest.raises(InvalidInputError, match="model.eval"):
+        sample(model, cond, 24)
