@@ -94,3 +94,25 @@ def test_motion_beats_are_speed_minima_and_align_score():
     assert beat_align_score(np.array([5]), np.array([])) == 0.0
     with pytest.raises(InvalidInputError):
         beat_align_score(np.array([]), beats)
+
+
+def test_synthesised_music_puts_its_beats_on_the_motions_beats(reference_clip):
+    from amd_core.audio.synthesis import beat_times_for_motion, synthesize_music
+
+    joints = reference_clip["joints"]
+    beat_times = beat_times_for_motion(joints, fps=20)
+    seconds = len(joints) / 20
+    audio = synthesize_music(beat_times, seconds, seed=3)
+    assert abs(audio.seconds - seconds) < 1e-3
+    analysis = music_features(audio, fps=20, frames=len(joints))
+    onsets = np.flatnonzero(analysis.features[:, MusicFeatureLayout.onset_beats][:, 0])
+    placed = np.round(beat_times * 20).astype(int)
+    hits = [np.abs(onsets - frame).min() <= 1 for frame in placed if frame < len(joints) - 2]
+    assert np.mean(hits) > 0.9
+    # The music's beats align with the motion clearly better than with the motion reversed in time.
+    aligned = beat_align_score(analysis.beat_frames, motion_beats(joints))
+    reversed_score = beat_align_score(analysis.beat_frames, motion_beats(joints[::-1]))
+    assert aligned > reversed_score
+    # Another seed sounds different (timbre, key, meter) but keeps the beats.
+    other = synthesize_music(beat_times, seconds, seed=4)
+    assert not np.allclose(other.samples, audio.samples)
