@@ -1,0 +1,237 @@
+"""The viewport's scene on any moderngl context: the skeleton, its shadow, the floor grid, the
+root path, foot contacts, and the translucent preview skeleton shown while a segment denoises.
+
+Two-phase GL life (as aitviewer's renderables): the constructor makes every GL object on the
+given context; `set_motion` / `set_preview` only store checked numpy arrays, which `draw`
+uploads when they changed; `release` frees every GL object. Qt-free: a QOpenGLWidget wraps its
+context with `moderngl.create_context()`, tests and the command line use a headless EGL one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from amd_core.errors import AmdError, InvalidInputError
+from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES, PARENTS
+
+from .camera import OrbitCamera
+from .contact_rings import ContactRingsRenderable
+from .display_motion import DisplayMotion
+from .ground import GroundRenderable
+from .programs import ProgramLibrary
+from .root_path import RootPathRenderable
+from .shadow import ShadowCaster
+from .skeleton_renderable import SkeletonRenderable
+
+LIGHT_DIRECTION = np.array([0.45, 0.85, 0.35]) / np.linalg.norm([0.45, 0.85, 0.35])
+NEUTRAL_BONE = np.array([0.72, 0.72, 0.74], np.float32)
+SEGMENT_TINT = 0.7  # how much of the segment's colour the bones take
+JOINT_COLOUR = np.array([0.93, 0.92, 0.90], np.float32)
+CONTACT_COLOUR = np.array([1.0, 0.22, 0.38], np.float32)
+PREVIEW_COLOUR = np.array([0.55, 0.85, 1.0], np.float32)
+PREVIEW_ALPHA = 0.45
+
+
+class RendererReleasedError(AmdError, RuntimeError):
+    """The renderer's GL objects were freed by `release()`; make a new renderer to draw again."""
+
+
+@dataclass
+class RenderOptions:
+    """What the viewport shows; the toggles of its View menu."""
+
+    grid: bool = True
+    shadow: bool = True
+    root_path: bool = True
+    contacts: bool = True
+    preview: bool = True
+    floor_height: float = 0.0
+    background: tuple[float, float, float] = (0.15, 0.16, 0.18)
+
+
+class SkeletonRenderer:
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        shader_dir=None,
+        parents: tuple[int, ...] = PARENTS,
+        options: RenderOptions | None = None,
+    ):
+        self.ctx = ctx
+        self.parents = tuple(int(p) for p in parents)
+        self.options = options if options is not None else RenderOptions()
+        names = JOINT_NAMES if self.parents == PARENTS else None
+        # Foot highlights only mean something on the SMPL-22 skeleton they are defined for.
+        self._feet = np.array(FOOT_JOINTS) if self.parents == PARENTS else np.zeros(0, int)
+        self._programs = ProgramLibrary(ctx, shader_dir)
+        try:
+            self._skeleton = SkeletonRenderable(ctx, self._programs, self.parents, names)
+            self._preview_skeleton = SkeletonRenderable(ctx, self._programs, self.parents, names)
+            self._shadow = ShadowCaster(ctx, self._programs, self._skeleton.bone_count, LIGHT_DIRECTION)
+            self._ground = GroundRenderable(ctx, self._programs)
+            self._path = RootPathRenderable(ctx, self._programs)
+            self._rings = ContactRingsRenderable(ctx, self._programs, max(len(self._feet), 1), CONTACT_COLOUR)
+        except Exception:
+            self._programs.release()
+            raise
+        self._motion: DisplayMotion | None = None
+        self._preview: DisplayMotion | None = None
+        self._preview_start = 0
+        self._released = False
+
+    # --- data (no GL calls: safe before the context is current) ------------------------------
+
+    def set_motion(
+        self,
+        joints: np.ndarray,
+        segment_index: np.ndarray | None = None,
+        palette: np.ndarray | None = None,
+        contacts: np.ndarray | None = None,
+    ) -> None:
+        """Show a motion: joints (N, J, 3) metres Y up at 20 fps, the segment of each frame
+        (N,) indexing palette (S, 3) RGB in 0..1, and foot contacts (N, 4) bool or None to
+        detect them from the joints."""
+        self._check_alive()
+        motion = DisplayMotion.build(
+            joints, segment_index, palette, contacts,
+            joint_count=len(self.parents), floor_height=self.options.floor_height,
+        )  # fmt: skip
+        self._motion = motion
+        colours = motion.palette[motion.segment_index]
+        self._path.set_path(motion.joints[:, 0, [0, 2]], colours)
+
+    def clear_motion(self) -> None:
+        self._motion = None
+        self._path.clear()
+        self._skeleton.clear_pose()
+
+    def set_preview(self, joints: np.ndarray, start_frame: int = 0) -> None:
+        """Show the model's current estimate (F, J, 3) as a translucent skeleton; its frame 0
+        lines up with frame `start_frame` of the motion's playhead."""
+        self._check_alive()
+        joints = np.asarray(joints)
+        contacts = np.zeros((len(joints), len(FOOT_JOINTS)), bool) if joints.ndim == 3 else None
+        self._preview = DisplayMotion.build(
+            joints, contacts=contacts, joint_count=len(self.parents)
+        )
+        self._preview_start = int(start_frame)
+
+    def clear_preview(self) -> None:
+        self._preview = None
+        self._preview_skeleton.clear_pose()
+
+    @property
+    def frame_count(self) -> int:
+        return 0 if self._motion is None else self._motion.frame_count
+
+    @property
+    def has_preview(self) -> bool:
+        return self._preview is not None
+
+    def pose_at(self, frame: float) -> np.ndarray | None:
+        """The interpolated joints (J, 3) shown at a fractional frame; None without a motion."""
+        return None if self._motion is None else self._motion.pose_at(frame)
+
+    def root_position(self, frame: float) -> np.ndarray | None:
+        """Where the root is at a fractional frame, for the camera to follow; None if no motion."""
+        pose = self.pose_at(frame)
+        return None if pose is None else pose[0].astype(np.float64)
+
+    # --- drawing ----------------------------------------------------------------------------
+
+    def draw(
+        self,
+        frame: float,
+        camera: OrbitCamera,
+        width: int,
+        height: int,
+        target: moderngl.Framebuffer | None = None,
+    ) -> None:
+        """Draw the scene at a fractional frame into `target` (default: the context's current
+        framebuffer; a Qt widget passes `ctx.detect_framebuffer()`)."""
+        self._check_alive()
+        if int(width) <= 0 or int(height) <= 0:
+            raise InvalidInputError(f"viewport must be at least 1x1 pixels, got {width}x{height}")
+        width, height = int(width), int(height)
+        target = target if target is not None else self.ctx.fbo
+        options = self.options
+        floor = float(options.floor_height)
+        view_proj = camera.view_projection(width / height)
+        eye = camera.eye()
+
+        motion = self._motion
+        pose = None
+        if motion is not None:
+            pose = motion.pose_at(frame)
+            contacts = motion.contacts_at(frame) if options.contacts else np.zeros(len(self._feet), bool)
+            self._skeleton.set_pose(pose, self._joint_colours(contacts), self._bone_colours(motion.segment_colour_at(frame)))
+        shadow_on = options.shadow and pose is not None
+        if shadow_on:
+            starts, ends, radii = self._skeleton.bone_segments()
+            self._shadow.render(starts, ends, radii, pose[0, [0, 2]], floor)
+
+        target.use()
+        target.viewport = (0, 0, width, height)
+        background = np.asarray(options.background, np.float32)
+        target.clear(*background, 1.0, depth=1.0)
+
+        ctx = self.ctx
+        ctx.enable_only(moderngl.DEPTH_TEST)
+        self._ground.render(
+            view_proj, camera.target[[0, 2]], floor, background, options.grid,
+            self._shadow.texture if shadow_on else None, self._shadow.center, self._shadow.half_size,
+        )  # fmt: skip
+
+        # Floor decals blend over the floor without writing depth, so they never hide each other.
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        target.depth_mask = False
+        if motion is not None and options.root_path:
+            self._path.render(view_proj, floor, frame)
+        if pose is not None and options.contacts and len(self._feet):
+            self._rings.render(view_proj, floor, pose[self._feet], motion.contacts_at(frame))
+        target.depth_mask = True
+
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        if pose is not None:
+            self._skeleton.render(view_proj, eye, LIGHT_DIRECTION)
+
+        if self._preview is not None and options.preview:
+            preview_pose = self._preview.pose_at(float(frame) - self._preview_start)
+            joint_colours = np.broadcast_to(PREVIEW_COLOUR, (len(self.parents), 3))
+            bone_colours = np.broadcast_to(PREVIEW_COLOUR, (self._preview_skeleton.bone_count, 3))
+            self._preview_skeleton.set_pose(preview_pose, joint_colours, bone_colours)
+            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            self._preview_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=PREVIEW_ALPHA, rim=0.8)
+        ctx.enable_only(moderngl.NOTHING)
+
+    def _joint_colours(self, contacts: np.ndarray) -> np.ndarray:
+        colours = np.tile(JOINT_COLOUR, (len(self.parents), 1))
+        if len(self._feet):
+            colours[self._feet[contacts]] = CONTACT_COLOUR
+        return colours
+
+    def _bone_colours(self, segment_colour: np.ndarray) -> np.ndarray:
+        base = (1.0 - SEGMENT_TINT) * NEUTRAL_BONE + SEGMENT_TINT * segment_colour
+        shades = self._skeleton.bone_colour_shades()[:, None]
+        return np.clip(base[None, :] * shades, 0.0, 1.0)
+
+    # --- lifetime ---------------------------------------------------------------------------
+
+    def release(self) -> None:
+        """Free every GL object (the context must be current); safe to call twice."""
+        if self._released:
+            return
+        for part in (self._rings, self._path, self._ground, self._shadow, self._preview_skeleton, self._skeleton):
+            part.release()
+        self._programs.release()
+        self._motion = self._preview = None
+        self._released = True
+
+    def _check_alive(self) -> None:
+        if self._released:
+            raise RendererReleasedError("this renderer was released; create a new SkeletonRenderer")
