@@ -1,0 +1,11 @@
+"""Evaluation of text-to-motion checkpoints: the T2M protocol, compound motion, seams, durations.
+
+  metrics          FID, R-precision, MultiModal distance, Diversity, MultiModality, intervals
+  seams            jerk around seams, foot skating, ground penetration
+  evaluator_model  the contrastive text and motion encoders the metrics are computed in
+  train_evaluator  trains and saves that evaluator on a HumanML3D-format dataset
+  protocol         generates and scores a checkpoint on the test split (single segments)
+  compound         AMD against the Joint, Interpolation and Fill baselines on held-out pairs
+  duration_cv      four-fold cross-validation of the duration predictor
+  report           markdown tables and PNG plots of all of the above
+"""
