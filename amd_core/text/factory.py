@@ -54,7 +54,7 @@ def make_text_encoder(spec: dict | str) -> TextEncoder:
     kind = options.pop("id")
     cache_size = int(options.pop("cache_size", DEFAULT_CACHE_SIZE))
     cache_folder = options.pop("cache_folder", None)
-    allowed = {"minilm": {"device", "folder"}, "clip": {"device", "model", "pretrained", "weights_path"}}
+    allowed = {"minilm": {"device", "folder"}, "clip": {"device", "model", "pretrained", "weights_path", "cache_dir"}}
     unknown = set(options) - allowed[kind]
     if unknown:
         raise InvalidInputError(
