@@ -27,10 +27,10 @@ from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
+from amd_core.duration import DurationEstimate
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
-    DurationEstimate,
     Progress,
     SegmentRequest,
     SegmentResult,
@@ -107,13 +107,7 @@ class Generator:
                 "this checkpoint has no duration predictor: give the segment a length in frames "
                 f"({MIN_FRAMES}..{MAX_FRAMES})"
             )
-        prediction = self.duration_predictor.predict(self.embed([prompt]))
-        frames = int(np.clip(int(prediction.frames[0]), MIN_FRAMES, self.max_frames))
-        return DurationEstimate(
-            frames=frames,
-            probabilities=np.asarray(prediction.probabilities[0], dtype=np.float32),
-            class_frames=np.asarray(prediction.class_frames, dtype=np.int64),
-        )
+        return self.duration_predictor.predict(self.embed([prompt])[0], max_frames=self.max_frames)
 
     def _past(self, previous: SegmentResult) -> torch.Tensor:
         """The previous segment's last P frames, normalised, (1, P', 263) with P' <= P."""

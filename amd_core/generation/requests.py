@@ -6,11 +6,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from amd_core.duration import DurationEstimate
 from amd_core.errors import InvalidInputError
 
 MIN_FRAMES = 40
@@ -53,19 +53,6 @@ class SegmentRequest:
 
 
 @dataclass(frozen=True)
-class DurationEstimate:
-    """The duration predictor's answer: the frames used and the distribution they came from."""
-
-    frames: int
-    probabilities: np.ndarray  # over the predictor's classes
-    class_frames: np.ndarray  # frames of each class
-
-    @property
-    def seconds(self) -> float:
-        return self.frames / 20.0
-
-
-@dataclass(frozen=True)
 class Progress:
     """One sampling step of one segment; `preview_features` is the current x0 estimate."""
 
@@ -104,6 +91,3 @@ class SegmentResult:
     def seconds(self) -> float:
         return self.frames / 20.0
 
-
-def is_finite(array: np.ndarray) -> bool:
-    return bool(np.isfinite(array).all()) and not math.isnan(float(np.asarray(array).sum()))

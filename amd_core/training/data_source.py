@@ -2,7 +2,7 @@
 
 Reads `train.txt` / `val.txt`, `new_joint_vecs/<name>.npy`, `texts/<name>.txt` (HumanML3D's
 `caption#tokens#start#end` lines: a caption with a time span describes only that span),
-`Mean.npy` / `Std.npy`, and the folder's pairs of consecutive segments when it has them.
+`Mean.npy` / `Std.npy`, and `pairs.jsonl`, the pairs of consecutive segments, when it has one.
 Clips shorter than `min_frames` are left out (the model never generates them).
 """
 
@@ -94,21 +94,24 @@ def _clips_of(folder: Path, name: str, normalizer: Normalizer, min_frames: int) 
     return clips
 
 
-def _read_pairs(folder: Path, names: set[str], clips: dict[str, Clip]) -> list[ClipPair]:
-    """Pairs listed in `pairs.json` whose both segments belong to this split."""
-    path = folder / "pairs.json"
+def _read_pairs(folder: Path, split: str, normalizer: Normalizer, cache: dict[str, np.ndarray]) -> list[ClipPair]:
+    """The split's pairs of `pairs.jsonl` (see `amd_core.data.pairs`), motion normalised."""
+    from amd_core.data.pairs import read_pairs
+
+    path = folder / "pairs.jsonl"
     if not path.is_file():
         return []
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as error:
-        raise FileFormatError(path, f"not valid JSON: {error.msg}", line=error.lineno) from error
-    pairs = []
-    for entry in document.get("pairs", document if isinstance(document, list) else []):
-        previous, current = entry.get("previous"), entry.get("current")
-        if previous in names and current in names and previous in clips and current in clips:
-            pairs.append(ClipPair(clips[previous], clips[current]))
-    return pairs
+
+    def segment_clip(segment) -> Clip:
+        if segment.motion not in cache:
+            motion_path = folder / "new_joint_vecs" / f"{segment.motion}.npy"
+            if not motion_path.is_file():
+                raise FileFormatError(path, f"a pair names the motion {segment.motion!r}, but {motion_path} is missing")
+            cache[segment.motion] = normalizer.normalize(np.load(motion_path).astype(np.float32)).astype(np.float32)
+        return Clip(cache[segment.motion][segment.start : segment.end], segment.captions, segment.motion)
+
+    return [ClipPair(segment_clip(p.previous), segment_clip(p.current))
+            for p in read_pairs(path) if p.split == split and p.previous.captions and p.current.captions]
 
 
 def _licence(folder: Path) -> tuple[str, str]:
@@ -127,14 +130,8 @@ def load_training_data(folder: str | Path, min_frames: int = 40) -> TrainingData
     pools = {}
     for split in ("train", "val"):
         names = _split_names(folder, split)
-        by_name: dict[str, Clip] = {}
-        clips: list[Clip] = []
-        for name in names:
-            found = _clips_of(folder, name, normalizer, min_frames)
-            clips.extend(found)
-            if found:
-                by_name[name] = found[0]
-        pools[split] = SegmentPool(tuple(clips), tuple(_read_pairs(folder, set(names), by_name)))
+        clips = [clip for name in names for clip in _clips_of(folder, name, normalizer, min_frames)]
+        pools[split] = SegmentPool(tuple(clips), tuple(_read_pairs(folder, split, normalizer, {})))
     if not pools["train"].clips:
         raise InvalidInputError(
             f"{folder} has no training clip of at least {min_frames} frames with a caption: check its texts/ folder")
