@@ -107,26 +107,55 @@ class RPrecision:
     batch_size: int
 
 
+def _batches(count: int, batch_size: int, rng: np.random.Generator, groups: np.ndarray | None) -> list[np.ndarray]:
+    """Complete batches of shuffled row indices; with `groups`, no two rows of a group share a batch."""
+    order = rng.permutation(count)
+    if groups is None:
+        return [order[start : start + batch_size] for start in range(0, count - batch_size + 1, batch_size)]
+    batches: list[list[int]] = []
+    open_batches: list[tuple[list[int], set]] = []
+    for row in order:
+        group = groups[row]
+        for rows, seen in open_batches:
+            if group not in seen:
+                rows.append(int(row))
+                seen.add(group)
+                if len(rows) == batch_size:
+                    batches.append(rows)
+                    open_batches.remove((rows, seen))
+                break
+        else:
+            open_batches.append(([int(row)], {group}))
+    return [np.array(rows) for rows in batches]
+
+
 def r_precision(
     text,
     motion,
     rng: np.random.Generator,
     batch_size: int = R_PRECISION_BATCH,
     top_k: int = R_PRECISION_TOP_K,
+    groups=None,
 ) -> RPrecision:
     """T2M's R-precision: shuffle, cut into batches of 32, rank each text's motion in its batch.
 
     Samples left over after the last complete batch are not scored (T2M drops the last batch).
+    `groups` (N,) names the source of each sample: samples of one source (one clip under two
+    of its captions) never share a batch, where one motion would compete with itself.
     """
     text, motion = _paired(text, motion)
     count = text.shape[0]
-    if count < batch_size:
+    if groups is not None:
+        groups = np.asarray(groups)
+        if groups.shape != (count,):
+            raise InvalidInputError(f"groups must name the source of each of the {count} samples, got shape {groups.shape}")
+    batches = _batches(count, batch_size, rng, groups)
+    if not batches:
+        sources = "" if groups is None else f" from distinct sources ({len(np.unique(groups))} here)"
         raise InvalidInputError(
-            f"R-precision in batches of {batch_size} needs at least {batch_size} samples, got {count}")
-    order = rng.permutation(count)
+            f"R-precision in batches of {batch_size} needs at least {batch_size} samples{sources}, got {count}")
     ranks = np.full(count, -1, dtype=np.int64)
-    for start in range(0, count - batch_size + 1, batch_size):
-        rows = order[start : start + batch_size]
+    for rows in batches:
         ranks[rows] = retrieval_ranks(text[rows], motion[rows])
     scored = ranks[ranks >= 0]
     accuracy = np.array([(scored < k).mean() for k in range(1, top_k + 1)])

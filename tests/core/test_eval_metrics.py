@@ -159,3 +159,19 @@ def test_confidence_interval_formula():
     assert interval.format(2) == "2.50 ± 1.10"
     with pytest.raises(InvalidInputError):
         confidence_interval([])
+
+
+def test_r_precision_keeps_samples_of_one_source_apart():
+    # Each motion appears under 3 captions; batches must never hold it twice, or it would tie with itself.
+    rng = np.random.default_rng(8)
+    motions = rng.normal(size=(40, 8))
+    groups = np.repeat(np.arange(40), 3)
+    points = np.repeat(motions, 3, axis=0)
+    result = r_precision(points, points, np.random.default_rng(0), groups=groups)
+    np.testing.assert_array_equal(result.top_k, [1.0, 1.0, 1.0])
+    assert (result.ranks >= 0).sum() >= 96
+    # Without the groups, a motion meets its own copy in some batch and loses the tie.
+    mixed = r_precision(points, points, np.random.default_rng(0))
+    assert mixed.top_k[0] < 1.0
+    with pytest.raises(InvalidInputError, match="distinct sources"):
+        r_precision(points[:93], points[:93], np.random.default_rng(0), groups=groups[:93] % 31)
