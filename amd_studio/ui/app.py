@@ -1,0 +1,113 @@
+"""`amd-studio [PROJECT]`: the application's entry point."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from amd_core.project import default_autosave_folder, find_recoveries, load_project
+from amd_core.timeline import Timeline
+
+REPO_ASSETS = Path(__file__).resolve().parents[2] / "assets"
+EXAMPLE_PROJECT = REPO_ASSETS / "examples" / "first_steps.amdproj"
+UNTRAINED_NAME = "untrained-default-small"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="amd-studio", description="AMD Studio: a timeline of prompts -> 3D motion.")
+    parser.add_argument("project", nargs="?", type=Path, help="an .amdproj file to open")
+    parser.add_argument("--model", default="default",
+                        help="checkpoint name (assets/models/, user models folder) or folder; default: default")
+    parser.add_argument("--steps", type=int, default=None, help="sampling steps (default: the model's own)")
+    parser.add_argument("--autosave-dir", type=Path, default=None, help="where autosaves go")
+    return parser.parse_args(argv)
+
+
+def resolve_model(name: str) -> tuple[str, str | None]:
+    """The checkpoint to load, and a note when the requested default is missing.
+
+    Until a trained default is shipped, a freshly initialised checkpoint of the real
+    architecture stands in (its motion is noise-like; the status bar says so).
+    """
+    from amd_core.checkpoint import create_untrained_checkpoint, find_checkpoint, user_models_dir
+    from amd_core.errors import CheckpointError
+
+    try:
+        find_checkpoint(name)
+        return name, None
+    except CheckpointError:
+        if name != "default":
+            raise
+    folder = user_models_dir() / UNTRAINED_NAME
+    try:
+        find_checkpoint(folder)
+    except CheckpointError:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        create_untrained_checkpoint(folder)
+    return str(folder), "No trained default model is installed: using untrained weights of the real architecture."
+
+
+def initial_timeline(path: Path | None) -> tuple[Timeline, Path | None]:
+    if path is not None:
+        return load_project(path), path
+    if EXAMPLE_PROJECT.exists():
+        # The example is opened as a new, untitled project so it is never overwritten.
+        return load_project(EXAMPLE_PROJECT), None
+    return Timeline(), None
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    from PySide6.QtCore import QSettings
+    from PySide6.QtGui import QSurfaceFormat
+    from PySide6.QtWidgets import QApplication, QMessageBox
+
+    from amd_core.errors import AmdError
+    from amd_studio.ui.main_window import MainWindow
+    from amd_studio.ui.viewport import gl_format
+    from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
+
+    QSurfaceFormat.setDefaultFormat(gl_format())
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setOrganizationName("AMD Studio")
+    app.setApplicationName("AMD Studio")
+    try:
+        model, note = resolve_model(args.model)
+        timeline, path = initial_timeline(args.project)
+    except AmdError as error:
+        QMessageBox.critical(None, "AMD Studio", str(error))
+        return 2
+    settings = QSettings()
+    window = MainWindow(timeline, GeneratorHolder(checkpoint_loader(model, args.steps)), settings,
+                        args.autosave_dir or default_autosave_folder(), model_name=Path(model).name,
+                        project_path=path)
+    if path is not None:
+        window.files.add_recent(path)
+    window.show()
+    if note:
+        window.statusBar().showMessage(note, 15000)
+    offer_recovery(window)
+    return app.exec()
+
+
+def offer_recovery(window) -> None:
+    """After a crash, offer the newest autosave the crashed session left."""
+    from PySide6.QtWidgets import QMessageBox
+
+    recoveries = find_recoveries(window.files.autosave_folder)
+    if not recoveries:
+        return
+    newest = recoveries[0]
+    name = newest.original.name if newest.original else "an untitled project"
+    answer = QMessageBox.question(
+        window, "Recover unsaved work",
+        f"AMD Studio did not close cleanly. Recover the autosave of {name}?",
+        QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+    )
+    if answer == QMessageBox.StandardButton.Yes:
+        window.files.open_recovered(newest.autosave, newest.original)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,305 @@
+"""Files: new, open, save, recent files, autosave, export BVH / NPY, import a BVH clip.
+
+Every failure ends in a message box with the clear error; the document is only replaced once
+a file was read completely, and the project is only written atomically, so no work is lost.
+"""
+
+from __future__ import annotations
+
+import uuid
+from pathlib import Path
+
+import numpy as np
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDialog,
+    QDialogButtonBox,
+    QFileDialog,
+    QFormLayout,
+    QMessageBox,
+)
+
+from amd_core.errors import AmdError, InvalidInputError
+from amd_core.project import SUFFIX, discard_autosave, load_project, save_project, write_autosave
+from amd_core.timeline import FPS, Timeline
+from amd_studio.ui.clip_import import imported_segment
+
+RECENT_KEY = "recent_files"
+RECENT_LIMIT = 8
+AUTOSAVE_MS = 20_000
+PROJECT_FILTER = f"AMD Studio projects (*{SUFFIX})"
+
+
+class ExportOptions(QDialog):
+    """Frame rate and units of a BVH export."""
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle("BVH export")
+        self.fps = QComboBox()
+        for fps in (20, 30, 60):
+            self.fps.addItem(f"{fps} fps", fps)
+        self.units = QComboBox()
+        self.units.addItem("centimetres", "cm")
+        self.units.addItem("metres", "m")
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form = QFormLayout(self)
+        form.addRow("Frame rate", self.fps)
+        form.addRow("Units", self.units)
+        form.addRow(buttons)
+
+
+def write_bvh(path: Path, joints: np.ndarray, fps: int, units: str) -> None:
+    from amd_core.bvh import write_bvh as write
+
+    write(path, joints, fps=fps, units=units)
+
+
+class FileActions:
+    def __init__(self, window, autosave_folder: Path, project_path: Path | None = None):
+        self.window = window
+        self.autosave_folder = Path(autosave_folder)
+        self.path: Path | None = Path(project_path) if project_path else None
+        self.session = uuid.uuid4().hex[:8]
+        self._autosaved_index = window.undo_stack.index()
+        self._autosave_file: Path | None = None
+        self._timer = QTimer(window)
+        self._timer.setInterval(AUTOSAVE_MS)
+        self._timer.timeout.connect(self.autosave)
+        self._timer.start()
+
+    # ----- state
+    @property
+    def dirty(self) -> bool:
+        return not self.window.undo_stack.isClean()
+
+    def update_title(self) -> None:
+        name = self.path.name if self.path else "Untitled"
+        self.window.setWindowTitle(f"{name}{' *' if self.dirty else ''} — AMD Studio")
+
+    def _set_document(self, timeline: Timeline, path: Path | None, clean: bool = True) -> None:
+        self.window.set_timeline(timeline)
+        self._forget_autosave()
+        self.path = path
+        if clean:
+            self.window.undo_stack.setClean()
+        else:
+            # a recovered document differs from what is on disk: make it unsaved
+            self.window.undo_stack.resetClean()
+        self.update_title()
+
+    # ----- new / open / save
+    def new_project(self) -> None:
+        if self.confirm_discard():
+            self._set_document(Timeline(), None)
+
+    def open_dialog(self) -> None:
+        if not self.confirm_discard():
+            return
+        start = str(self.path.parent) if self.path else ""
+        path, _ = QFileDialog.getOpenFileName(self.window, "Open project", start, PROJECT_FILTER)
+        if path:
+            self.open_path(Path(path), confirmed=True)
+
+    def open_path(self, path: Path, confirmed: bool = False) -> bool:
+        """Open a project; a damaged one is reported and the current document stays."""
+        if not confirmed and not self.confirm_discard():
+            return False
+        try:
+            timeline = load_project(path)
+        except AmdError as error:
+            self.window.report_error("Open project", error)
+            return False
+        self._set_document(timeline, Path(path))
+        self.add_recent(Path(path))
+        return True
+
+    def open_recovered(self, autosave: Path, original: Path | None) -> bool:
+        try:
+            timeline = load_project(autosave)
+        except AmdError as error:
+            self.window.report_error("Recover project", error)
+            return False
+        self._set_document(timeline, original, clean=False)
+        discard_autosave(autosave)
+        return True
+
+    def save(self) -> bool:
+        if self.path is None:
+            return self.save_as_dialog()
+        return self.save_to(self.path)
+
+    def save_as_dialog(self) -> bool:
+        start = str(self.path) if self.path else "untitled" + SUFFIX
+        path, _ = QFileDialog.getSaveFileName(self.window, "Save project", start, PROJECT_FILTER)
+        if not path:
+            return False
+        path = Path(path)
+        if path.suffix != SUFFIX:
+            path = path.with_suffix(SUFFIX)
+        return self.save_to(path)
+
+    def save_to(self, path: Path) -> bool:
+        try:
+            save_project(path, self.window.editor.timeline)
+        except (AmdError, OSError) as error:
+            self.window.report_error("Save project", error)
+            return False
+        self.path = Path(path)
+        self.window.undo_stack.setClean()
+        self._forget_autosave()
+        self.add_recent(self.path)
+        self.update_title()
+        self.window.statusBar().showMessage(f"Saved {self.path}", 4000)
+        return True
+
+    def confirm_discard(self) -> bool:
+        """True when the current document may be replaced (saved, discarded or unchanged)."""
+        if not self.dirty:
+            return True
+        answer = ask_save_changes(self.window)
+        if answer == "save":
+            return self.save()
+        return answer == "discard"
+
+    # ----- recent files
+    def recent(self) -> list[str]:
+        value = self.window.settings.value(RECENT_KEY, [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(item) for item in (value or [])]
+
+    def add_recent(self, path: Path) -> None:
+        entry = str(Path(path).resolve())
+        items = [entry] + [item for item in self.recent() if item != entry]
+        self.window.settings.setValue(RECENT_KEY, items[:RECENT_LIMIT])
+        self.refresh_recent_menu()
+
+    def refresh_recent_menu(self) -> None:
+        menu = getattr(self.window, "recent_menu", None)
+        if menu is None:
+            return
+        menu.clear()
+        for item in self.recent():
+            action = menu.addAction(item)
+            action.triggered.connect(lambda _=False, item=item: self.open_path(Path(item)))
+        menu.setEnabled(bool(self.recent()))
+
+    # ----- autosave
+    def autosave(self) -> Path | None:
+        """Write the autosave if anything changed since the last one (timer, or on demand)."""
+        stack = self.window.undo_stack
+        if stack.isClean() or stack.index() == self._autosaved_index:
+            return None
+        try:
+            self._autosave_file = write_autosave(self.autosave_folder, self.window.editor.timeline,
+                                                 self.path, self.session)
+        except (AmdError, OSError) as error:
+            self.window.statusBar().showMessage(f"Autosave failed: {error}", 8000)
+            return None
+        self._autosaved_index = stack.index()
+        return self._autosave_file
+
+    def _forget_autosave(self) -> None:
+        if self._autosave_file is not None:
+            discard_autosave(self._autosave_file)
+            self._autosave_file = None
+        self._autosaved_index = self.window.undo_stack.index()
+
+    def close_cleanly(self) -> None:
+        """The window closes normally: its autosave is not needed for recovery."""
+        self._timer.stop()
+        self._forget_autosave()
+
+    # ----- export
+    def _motion_frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Joints and features of the whole timeline or the selected segment."""
+        timeline = self.window.editor.timeline
+        motion = self.window.motion
+        if not len(timeline):
+            raise InvalidInputError("the timeline is empty: add and generate a segment first")
+        if selected:
+            index = self.window.selection.index
+            if index is None:
+                raise InvalidInputError("select a segment to export: click its block on the timeline")
+            indices = [index]
+        else:
+            indices = list(range(len(timeline)))
+        missing = [i + 1 for i in indices if timeline[i].take is None]
+        if missing:
+            raise InvalidInputError(
+                f"segment {', '.join(map(str, missing))} has no motion yet: generate it first"
+            )
+        frames = np.concatenate([np.flatnonzero(motion.segment_index == i) for i in indices])
+        features = np.concatenate([timeline[i].take.features for i in indices], axis=0)
+        return motion.joints[frames], features
+
+    def export_bvh_dialog(self, selected: bool) -> None:
+        joints, _ = self._motion_frames(selected)  # fail before asking for a file name
+        options = ExportOptions(self.window)
+        if options.exec() != QDialog.DialogCode.Accepted:
+            return
+        start = str(self.path.with_suffix(".bvh")) if self.path else "motion.bvh"
+        path, _ = QFileDialog.getSaveFileName(self.window, "Export BVH", start, "BVH motion (*.bvh)")
+        if path:
+            self.export_bvh(Path(path), selected, options.fps.currentData(), options.units.currentData())
+
+    def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "cm") -> Path | None:
+        joints, _ = self._motion_frames(selected)
+        try:
+            write_bvh(Path(path), joints, fps, units)
+        except (AmdError, OSError) as error:
+            self.window.report_error("Export BVH", error)
+            return None
+        self.window.statusBar().showMessage(f"Exported {len(joints)} frames to {path}", 5000)
+        return Path(path)
+
+    def export_npy_dialog(self) -> None:
+        self._motion_frames(False)
+        start = str(self.path.with_suffix(".npy")) if self.path else "motion.npy"
+        path, _ = QFileDialog.getSaveFileName(self.window, "Export NPY", start, "NumPy arrays (*.npy)")
+        if path:
+            self.export_npy(Path(path))
+
+    def export_npy(self, path: Path, selected: bool = False) -> tuple[Path, Path]:
+        """Joints (N, 22, 3) to `path`, features (N, 263) beside it as `<name>_features.npy`."""
+        joints, features = self._motion_frames(selected)
+        path = Path(path).with_suffix(".npy")
+        features_path = path.with_name(f"{path.stem}_features.npy")
+        np.save(path, joints.astype(np.float32))
+        np.save(features_path, features.astype(np.float32))
+        self.window.statusBar().showMessage(f"Exported {path.name} and {features_path.name}", 5000)
+        return path, features_path
+
+    # ----- import
+    def import_bvh_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self.window, "Import BVH clip", "", "BVH motion (*.bvh)")
+        if path:
+            self.import_bvh(Path(path))
+
+    def import_bvh(self, path: Path) -> int | None:
+        """Put the clip after the selected segment (or at the end), locked; returns its index."""
+        window = self.window
+        try:
+            segment = imported_segment(path, seed=window.editor.timeline.next_seed())
+        except (AmdError, OSError) as error:
+            window.report_error("Import BVH clip", error)
+            return None
+        selected = window.selection.index
+        index = len(window.editor.timeline) if selected is None else selected + 1
+        window.editor.insert_segment(index, segment, "Import BVH clip")
+        window.selection.select(index)
+        return index
+
+
+def ask_save_changes(parent) -> str:
+    """'save', 'discard' or 'cancel'."""
+    buttons = QMessageBox.StandardButton
+    answer = QMessageBox.question(
+        parent, "Unsaved changes", "The project has unsaved changes. Save them first?",
+        buttons.Save | buttons.Discard | buttons.Cancel, buttons.Save,
+    )
+    return {buttons.Save: "save", buttons.Discard: "discard"}.get(answer, "cancel")

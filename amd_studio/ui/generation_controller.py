@@ -1,0 +1,177 @@
+"""Connects the generation worker to the timeline: statuses, takes, previews, cancel.
+
+All document changes happen here, on the GUI thread, in answer to the worker's signals.
+Each finished segment becomes a new take through the undo stack ("Generate segment 2"), so
+undo brings the previous take back; statuses are live information and are not undone.
+"""
+
+from __future__ import annotations
+
+import secrets
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from amd_core.errors import AmdError, InvalidInputError
+from amd_core.generation.requests import SegmentResult
+from amd_core.timeline import SegmentState, Status, Take
+from amd_studio.ui.generation_plan import GenerationPlan, plan_generation
+from amd_studio.ui.undo import TimelineEditor
+from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, WorkerThread
+
+
+class GenerationController(QObject):
+    """Starts and cancels generation jobs for the editor's timeline; one job at a time."""
+
+    busy_changed = Signal(bool)
+    # joints (F, 22, 3) of the current x0 estimate and the timeline frame they start at;
+    # None when the job is over
+    preview = Signal(object, int)
+    message = Signal(str)  # a line for the status bar
+    error = Signal(str)  # a problem the user must see (shown in a message box)
+    model_ready = Signal(object)
+
+    def __init__(self, editor: TimelineEditor, holder: GeneratorHolder, parent: QObject | None = None):
+        super().__init__(parent)
+        self.editor = editor
+        self.holder = holder
+        self._job: WorkerThread | None = None
+        self._planned: list[str] = []
+        self._status_before: dict[str, Status] = {}
+        self._any_finished = False
+
+    @property
+    def busy(self) -> bool:
+        return self._job is not None
+
+    # ----- starting jobs
+    def generate_all(self) -> None:
+        self._start(range(len(self.editor.timeline)))
+
+    def generate_from(self, index: int) -> None:
+        self._start(range(index, len(self.editor.timeline)))
+
+    def regenerate(self, index: int) -> None:
+        """A new take of one segment with a new seed; the segment before it is held fixed."""
+        segment = self.editor.timeline[index]
+        if segment.locked:
+            raise InvalidInputError(f"segment {index + 1} is locked: unlock it to regenerate it")
+        self._start([index], seeds={index: secrets.randbelow(2**31)})
+
+    def refresh_stale(self) -> None:
+        timeline = self.editor.timeline
+        stale = [i for i, s in enumerate(timeline.segments) if s.status.state is SegmentState.STALE]
+        if not stale:
+            raise InvalidInputError("no segment is stale: every motion matches its prompt and the one before")
+        self._start(stale)
+
+    def _start(self, indices, seeds: dict[int, int] | None = None) -> None:
+        if self._job is not None:
+            raise InvalidInputError("a generation is already running: cancel it (Esc) or wait for it")
+        plan = plan_generation(self.editor.timeline, indices, seeds)
+        self._run(plan)
+
+    def _run(self, plan: GenerationPlan) -> None:
+        timeline = self.editor.timeline
+        self._planned = [step.segment_id for step in plan.generated]
+        self._status_before = {s.id: s.status for s in timeline.segments if s.id in self._planned}
+        self._any_finished = False
+        for segment_id in self._planned:
+            timeline.set_status(timeline.index_of(segment_id), Status(SegmentState.QUEUED))
+        worker = GenerationWorker(self.holder, plan)
+        worker.model_loading.connect(lambda: self.message.emit("Loading the model…"))
+        worker.model_ready.connect(self.model_ready)
+        worker.segment_started.connect(self._on_started)
+        worker.progress.connect(self._on_progress)
+        worker.segment_finished.connect(self._on_finished)
+        worker.segment_failed.connect(self._on_failed)
+        worker.job_failed.connect(self._on_job_failed)
+        worker.finished.connect(self._on_job_done)
+        self._job = WorkerThread(worker)
+        self.busy_changed.emit(True)
+        self._job.start()
+
+    # ----- cancel
+    def cancel(self) -> None:
+        if self._job is not None:
+            self._job.worker.cancel()
+            self.message.emit("Cancelling…")
+
+    def shutdown(self) -> None:
+        """Stop any job and join its thread (closing the window, or the end of a test)."""
+        if self._job is not None:
+            self._job.stop()
+            self._on_job_done(True)
+
+    # ----- worker signals (GUI thread)
+    def _index(self, segment_id: str) -> int | None:
+        try:
+            return self.editor.timeline.index_of(segment_id)
+        except AmdError:
+            return None  # deleted while it was being generated
+
+    def _on_started(self, segment_id: str, frames: int) -> None:
+        index = self._index(segment_id)
+        if index is not None:
+            self.editor.timeline.set_status(index, Status(SegmentState.GENERATING, 0.0))
+            self.message.emit(f"Generating segment {index + 1}…")
+
+    def _on_progress(self, segment_id: str, step: int, total: int, joints: np.ndarray) -> None:
+        index = self._index(segment_id)
+        if index is None:
+            return
+        timeline = self.editor.timeline
+        timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
+        self.preview.emit(joints, timeline.start_frames()[index])
+
+    def _on_finished(self, segment_id: str, result: SegmentResult) -> None:
+        index = self._index(segment_id)
+        if index is None:
+            return
+        timeline = self.editor.timeline
+        if result.duration is not None:
+            estimate = result.duration
+            timeline.set_prediction(index, estimate.frames, list(zip(estimate.class_frames.tolist(),
+                                                                      estimate.probabilities.tolist())))
+        take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
+        regenerated = result.seed != timeline[index].seed
+        verb = "Regenerate" if regenerated else "Generate"
+        self.editor.add_take(index, take, f"{verb} segment {index + 1}")
+        if timeline[index].prompt != result.prompt:  # edited while it was being generated
+            timeline.set_status(index, Status(SegmentState.STALE))
+        self._planned = [s for s in self._planned if s != segment_id]
+        self._any_finished = True
+
+    def _on_failed(self, segment_id: str, reason: str) -> None:
+        index = self._index(segment_id)
+        if index is not None:
+            self.editor.timeline.set_status(index, Status(SegmentState.FAILED, reason=reason))
+            self.error.emit(f"Segment {index + 1} failed: {reason}")
+        self._planned = [s for s in self._planned if s != segment_id]
+
+    def _on_job_failed(self, reason: str) -> None:
+        self.error.emit(reason)
+
+    def _on_job_done(self, cancelled: bool) -> None:
+        job, self._job = self._job, None
+        if job is None:
+            return
+        # The worker has returned from run(): the thread only has to leave its event loop.
+        job.thread.quit()
+        job.thread.wait()
+        job.worker.deleteLater()
+        timeline = self.editor.timeline
+        for segment_id in self._planned:  # never reached: cancelled, or after a failure
+            index = self._index(segment_id)
+            if index is None:
+                continue
+            status = self._status_before.get(segment_id, Status())
+            if self._any_finished and timeline[index].has_motion:
+                status = Status(SegmentState.STALE)  # a segment before it got a new motion
+            elif not timeline[index].has_motion:
+                status = Status(SegmentState.EMPTY)
+            timeline.set_status(index, status)
+        self._planned, self._status_before = [], {}
+        self.preview.emit(None, 0)
+        self.message.emit("Generation cancelled" if cancelled else "Generation finished")
+        self.busy_changed.emit(False)

@@ -1,0 +1,91 @@
+"""What a generation job does, worked out from the timeline before it starts (Qt-free).
+
+A plan walks the timeline from the segment before the first one to generate up to the last
+one to generate: segments it regenerates, and segments it holds (their active take is the
+condition for the next one: a locked segment, or one the user did not ask to regenerate).
+The features of every motion before the plan are kept too, so previews can be placed where
+they will play: after everything before them, not at the origin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from amd_core.errors import InvalidInputError
+from amd_core.generation.requests import SegmentRequest, SegmentResult
+from amd_core.timeline import Segment, Timeline
+
+
+@dataclass(frozen=True, eq=False)
+class PlanStep:
+    index: int
+    segment_id: str
+    request: SegmentRequest | None  # None: hold the segment's active take
+    held: SegmentResult | None = None
+
+    @property
+    def generates(self) -> bool:
+        return self.request is not None
+
+
+@dataclass(frozen=True, eq=False)
+class GenerationPlan:
+    steps: tuple[PlanStep, ...]
+    # features (R, 263) of all motions on the timeline before the first step, for previews
+    prefix: np.ndarray
+
+    @property
+    def generated(self) -> list[PlanStep]:
+        return [step for step in self.steps if step.generates]
+
+
+def held_result(segment: Segment, index: int) -> SegmentResult:
+    take = segment.take
+    if take is None:
+        raise InvalidInputError(f"segment {index + 1} has no motion to hold")
+    return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features)
+
+
+def request_for(segment: Segment, seed: int | None = None) -> SegmentRequest:
+    return SegmentRequest(segment.prompt, segment.frames, segment.seed if seed is None else seed)
+
+
+def plan_generation(
+    timeline: Timeline, indices: Iterable[int], seeds: dict[int, int] | None = None
+) -> GenerationPlan:
+    """Plan to (re)generate `indices` (locked ones are skipped); `seeds` overrides seeds."""
+    segments = timeline.segments
+    wanted = sorted({i for i in indices if 0 <= i < len(segments) and not segments[i].locked})
+    if not wanted:
+        raise InvalidInputError(
+            "nothing to generate: the chosen segments are locked or the timeline is empty"
+        )
+    seeds = seeds or {}
+    first, last = wanted[0], wanted[-1]
+    steps: list[PlanStep] = []
+    if first > 0:
+        before = segments[first - 1]
+        if before.take is None:
+            raise InvalidInputError(
+                f"segment {first + 1} continues from segment {first}, which has no motion yet: "
+                f"generate segment {first} first (or use Generate all)"
+            )
+        steps.append(PlanStep(first - 1, before.id, None, held_result(before, first - 1)))
+    for index in range(first, last + 1):
+        segment = segments[index]
+        if index in wanted:
+            steps.append(PlanStep(index, segment.id, request_for(segment, seeds.get(index))))
+        elif segment.take is not None:
+            steps.append(PlanStep(index, segment.id, None, held_result(segment, index)))
+        else:
+            raise InvalidInputError(
+                f"segment {index + 2} continues from segment {index + 1}, which has no motion "
+                f"and is {'locked' if segment.locked else 'not being generated'}: "
+                f"{'unlock it or ' if segment.locked else ''}generate it as well"
+            )
+    prefix_rows = [s.take.features for s in segments[: max(first - 1, 0)] if s.take is not None]
+    prefix = np.concatenate(prefix_rows, axis=0) if prefix_rows else np.zeros((0, 263), np.float32)
+    return GenerationPlan(tuple(steps), prefix)

@@ -1,0 +1,470 @@
+"""The studio's main window: wires the document, the views, playback, generation and files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtGui import QAction, QActionGroup, QCloseEvent, QKeySequence, QUndoStack
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDockWidget,
+    QHBoxLayout,
+    QLabel,
+    QMainWindow,
+    QToolButton,
+    QVBoxLayout,
+    QWidget,
+)
+
+from amd_core.errors import AmdError
+from amd_core.timeline import FPS, Settings, Timeline
+from amd_studio.ui import dialogs
+from amd_studio.ui.file_actions import FileActions
+from amd_studio.ui.generation_controller import GenerationController
+from amd_studio.ui.inspector import Inspector
+from amd_studio.ui.motion import TimelineMotion, build_motion
+from amd_studio.ui.playback import SPEEDS, LoopMode, PlaybackDriver
+from amd_studio.ui.plots import MotionPlots
+from amd_studio.ui.selection import Selection
+from amd_studio.ui.shortcuts import SHORTCUTS
+from amd_studio.ui.stall_meter import StallMeter
+from amd_studio.ui.timeline_view import TimelineView
+from amd_studio.ui.undo import TimelineEditor
+from amd_studio.ui.viewport import Viewport
+from amd_studio.ui.worker import GeneratorHolder, LoadedModel
+
+
+class MainWindow(QMainWindow):
+    def __init__(
+        self,
+        timeline: Timeline,
+        holder: GeneratorHolder,
+        settings: QSettings,
+        autosave_folder: Path,
+        model_name: str = "default",
+        project_path: Path | None = None,
+    ):
+        super().__init__()
+        self.setObjectName("AmdStudio")
+        self.resize(1400, 880)
+        self.settings = settings
+        self.model_name = model_name
+        self.undo_stack = QUndoStack(self)
+        self.editor = TimelineEditor(timeline, self.undo_stack)
+        self.selection = Selection(timeline, self)
+        self.playback = PlaybackDriver(self)
+        self.stall_meter = StallMeter(self)
+        self.longest_stall: float | None = None
+        self.generation = GenerationController(self.editor, holder, self)
+        self.motion: TimelineMotion = build_motion(timeline)
+        self._motion_dirty = False
+        self._connected_timeline: Timeline | None = None
+
+        self.viewport = Viewport()
+        self.setCentralWidget(self.viewport)
+        self.timeline_view = TimelineView(self.editor, self.selection)
+        self.inspector = Inspector(self.editor, self.selection)
+        self.plots = MotionPlots()
+        self._build_docks()
+        self._build_status_bar()
+        self.files = FileActions(self, autosave_folder, project_path)
+        self._build_actions()
+        self._connect()
+        self._bind_timeline()
+        self.selection.select(0 if len(timeline) else None)
+        self.files.update_title()
+
+    # ----- layout
+    def _build_docks(self) -> None:
+        transport = QWidget()
+        row = QHBoxLayout(transport)
+        row.setContentsMargins(4, 2, 4, 2)
+        self.play_button = QToolButton()
+        self.play_button.setText("Play")
+        self.loop_choice = QComboBox()
+        for mode, label in ((LoopMode.OFF, "No loop"), (LoopMode.ALL, "Loop all"),
+                            (LoopMode.SEGMENT, "Loop segment"), (LoopMode.RANGE, "Loop A-B")):
+            self.loop_choice.addItem(label, mode)
+        self.loop_choice.setCurrentIndex(1)
+        self.speed_choice = QComboBox()
+        for speed in SPEEDS:
+            self.speed_choice.addItem(f"{speed:g}x", speed)
+        self.speed_choice.setCurrentIndex(SPEEDS.index(1.0))
+        self.time_label = QLabel()
+        self.time_label.setMinimumWidth(190)
+        for widget in (self.play_button, self.loop_choice, self.speed_choice, self.time_label):
+            row.addWidget(widget)
+        row.addStretch(1)
+        timeline_panel = QWidget()
+        column = QVBoxLayout(timeline_panel)
+        column.setContentsMargins(0, 0, 0, 0)
+        column.addWidget(transport)
+        column.addWidget(self.timeline_view)
+        self.inspector_dock = self._dock("Inspector", self.inspector, Qt.DockWidgetArea.RightDockWidgetArea)
+        self.plots_dock = self._dock("Plots", self.plots, Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.timeline_dock = self._dock("Timeline", timeline_panel, Qt.DockWidgetArea.BottomDockWidgetArea)
+        # plots above the timeline, both as wide as the window so their time axes line up
+        self.splitDockWidget(self.plots_dock, self.timeline_dock, Qt.Orientation.Vertical)
+        self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.resizeDocks([self.inspector_dock], [360], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.plots_dock, self.timeline_dock], [230, 150], Qt.Orientation.Vertical)
+
+    def _dock(self, title: str, widget: QWidget, area) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(f"{title}Dock")
+        dock.setWidget(widget)
+        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                         | QDockWidget.DockWidgetFeature.DockWidgetFloatable
+                         | QDockWidget.DockWidgetFeature.DockWidgetClosable)
+        self.addDockWidget(area, dock)
+        return dock
+
+    def _build_status_bar(self) -> None:
+        self.model_label = QLabel(f"Model: {self.model_name} (loads on first Generate)")
+        self.model_label.setObjectName("modelLabel")
+        self.stall_label = QLabel("")
+        self.statusBar().addPermanentWidget(self.stall_label)
+        self.statusBar().addPermanentWidget(self.model_label)
+
+    def _action(self, menu, name: str, slot, checkable: bool = False) -> QAction:
+        """An action named in the shortcut table, in `menu`, calling `slot` with errors shown."""
+        text, keys = SHORTCUTS[name]
+        action = QAction(text, self)
+        action.setObjectName(name)
+        if keys:
+            action.setShortcuts([QKeySequence(key) for key in keys])
+            action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+        action.setCheckable(checkable)
+        if checkable:
+            action.toggled.connect(lambda checked: self._guard(text, slot, checked))
+        else:
+            action.triggered.connect(lambda: self._guard(text, slot))
+        menu.addAction(action)
+        self.addAction(action)  # shortcuts work even when the menu bar is hidden
+        self.actions_by_name[name] = action
+        return action
+
+    def _guard(self, title: str, slot, *args) -> None:
+        try:
+            slot(*args)
+        except AmdError as error:
+            self.report_error(title, error)
+
+    def report_error(self, title: str, error) -> None:
+        dialogs.show_error(self, title.replace("&", "").rstrip("…."), error)
+
+    def _build_actions(self) -> None:
+        self.actions_by_name: dict[str, QAction] = {}
+        bar = self.menuBar()
+        files = bar.addMenu("&File")
+        self._action(files, "new", self.files.new_project)
+        self._action(files, "open", self.files.open_dialog)
+        self.recent_menu = files.addMenu("Open &Recent")
+        self._action(files, "save", self.files.save)
+        self._action(files, "save_as", self.files.save_as_dialog)
+        files.addSeparator()
+        self._action(files, "import_bvh", self.files.import_bvh_dialog)
+        self._action(files, "export_bvh", lambda: self.files.export_bvh_dialog(selected=False))
+        self._action(files, "export_selected_bvh", lambda: self.files.export_bvh_dialog(selected=True))
+        self._action(files, "export_npy", self.files.export_npy_dialog)
+        files.addSeparator()
+        self._action(files, "quit", self.close)
+
+        edit = bar.addMenu("&Edit")
+        undo = self.undo_stack.createUndoAction(self, "&Undo")
+        undo.setShortcuts(QKeySequence.StandardKey.Undo)
+        redo = self.undo_stack.createRedoAction(self, "&Redo")
+        redo.setShortcuts([QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")])
+        for action, name in ((undo, "undo"), (redo, "redo")):
+            action.setObjectName(name)
+            edit.addAction(action)
+            self.addAction(action)
+            self.actions_by_name[name] = action
+
+        segment = bar.addMenu("&Segment")
+        self._action(segment, "add_segment", self.add_segment)
+        self._action(segment, "insert_segment", self.insert_segment)
+        self._action(segment, "duplicate_segment", lambda: self._with_selected(self.editor.duplicate))
+        self._action(segment, "delete_segment", self.delete_segment)
+        self._action(segment, "edit_prompt", lambda: self._with_selected(self.timeline_view.open_prompt_editor))
+        self._action(segment, "move_left", lambda: self._move_selected(-1))
+        self._action(segment, "move_right", lambda: self._move_selected(+1))
+        self._action(segment, "toggle_lock", lambda: self._with_selected(
+            lambda i: self.editor.set_locked(i, not self.editor.timeline[i].locked)))
+        self._action(segment, "auto_duration", lambda: self._with_selected(lambda i: self.editor.set_frames(i, None)))
+        segment.addSeparator()
+        self._action(segment, "previous_take", lambda: self._flip_take(-1))
+        self._action(segment, "next_take", lambda: self._flip_take(+1))
+
+        generate = bar.addMenu("&Generate")
+        self._action(generate, "generate_all", self.generation.generate_all)
+        self._action(generate, "generate_from", lambda: self._with_selected(self.generation.generate_from))
+        self._action(generate, "regenerate", lambda: self._with_selected(self.generation.regenerate))
+        self._action(generate, "refresh_stale", self.generation.refresh_stale)
+        self._action(generate, "cancel", self.generation.cancel)
+
+        play = bar.addMenu("&Playback")
+        self._action(play, "play_pause", self.playback.toggle)
+        self._action(play, "step_back", lambda: self.playback.step(-1))
+        self._action(play, "step_forward", lambda: self.playback.step(+1))
+        self._action(play, "previous_segment", lambda: self._jump_segment(-1))
+        self._action(play, "next_segment", lambda: self._jump_segment(+1))
+        self._action(play, "go_start", lambda: self.playback.seek(0))
+        self._action(play, "go_end", lambda: self.playback.seek(self.playback.clock.last_frame))
+        play.addSeparator()
+        self._action(play, "cycle_loop", self._cycle_loop)
+        self._action(play, "set_loop_a", lambda: self._set_loop_point("a"))
+        self._action(play, "set_loop_b", lambda: self._set_loop_point("b"))
+        self._action(play, "slower", lambda: self._change_speed(-1))
+        self._action(play, "faster", lambda: self._change_speed(+1))
+        self._action(play, "normal_speed", lambda: self.speed_choice.setCurrentIndex(SPEEDS.index(1.0)))
+
+        view = bar.addMenu("&View")
+        self.follow_action = self._action(view, "follow", self.viewport.set_follow, checkable=True)
+        self.follow_action.setChecked(True)
+        self._action(view, "reset_view", self.viewport.reset_view)
+        view.addSeparator()
+        for name, option in (("show_grid", "grid"), ("show_shadow", "shadow"), ("show_path", "root_path"),
+                             ("show_contacts", "contacts"), ("show_preview", "preview")):
+            action = self._action(view, name, lambda checked, option=option: self._set_render_option(option, checked),
+                                  checkable=True)
+            action.blockSignals(True)
+            action.setChecked(True)
+            action.blockSignals(False)
+        view.addSeparator()
+        for dock in (self.timeline_dock, self.inspector_dock, self.plots_dock):
+            view.addAction(dock.toggleViewAction())
+
+        help_menu = bar.addMenu("&Help")
+        self._action(help_menu, "shortcuts", self.show_shortcuts)
+        self.timeline_view.context_actions = [self.actions_by_name[n] for n in (
+            "add_segment", "insert_segment", "duplicate_segment", "delete_segment", "edit_prompt",
+            "toggle_lock", "auto_duration", "regenerate", "generate_from")]
+        self.files.refresh_recent_menu()
+
+    # ----- signals
+    def _connect(self) -> None:
+        self.play_button.clicked.connect(self.playback.toggle)
+        self.playback.playing_changed.connect(lambda playing: self.play_button.setText("Pause" if playing else "Play"))
+        self.playback.position_changed.connect(self._on_position)
+        self.loop_choice.currentIndexChanged.connect(self._on_loop_choice)
+        self.speed_choice.currentIndexChanged.connect(
+            lambda i: self.playback.clock.set_speed(self.speed_choice.itemData(i)))
+        self.timeline_view.seek_requested.connect(self._on_scrub)
+        self.selection.changed.connect(self._on_selection)
+        self.generation.busy_changed.connect(self._on_busy)
+        self.generation.preview.connect(self.viewport.set_preview)
+        self.generation.message.connect(lambda text: self.statusBar().showMessage(text, 5000))
+        self.generation.error.connect(lambda text: self.report_error("Generation", text))
+        self.generation.model_ready.connect(self._on_model_ready)
+        self.viewport.gl_failed.connect(lambda text: self.statusBar().showMessage(text))
+        self.undo_stack.cleanChanged.connect(lambda _: self.files.update_title())
+        self._motion_timer = QTimer(self)
+        self._motion_timer.setSingleShot(True)
+        self._motion_timer.setInterval(0)
+        self._motion_timer.timeout.connect(self.refresh_motion)
+
+    def _bind_timeline(self) -> None:
+        if self._connected_timeline is not None:
+            self._connected_timeline.changed.disconnect(self._on_timeline_changed)
+        self._connected_timeline = self.editor.timeline
+        self._connected_timeline.changed.connect(self._on_timeline_changed)
+        self.refresh_motion()
+
+    def set_timeline(self, timeline: Timeline) -> None:
+        """Replace the document (open, new, recover): views follow, history starts afresh."""
+        self.generation.shutdown()
+        self.editor.set_timeline(timeline)
+        self.selection.set_timeline(timeline)
+        self.timeline_view.bind_timeline()
+        self.inspector.bind_timeline()
+        self._bind_timeline()
+        self.selection.select(0 if len(timeline) else None)
+        self.playback.seek(0)
+        self.viewport.reset_view()
+
+    def _on_timeline_changed(self) -> None:
+        # Decoding happens once per event-loop turn however many edits arrived meanwhile.
+        self._motion_dirty = True
+        self._motion_timer.start()
+
+    def refresh_motion(self) -> None:
+        """Rebuild the motion from the takes and hand it to the viewport and plots."""
+        self._motion_dirty = False
+        motion = build_motion(self.editor.timeline)
+        same = (motion.frames == self.motion.frames and motion.seams == self.motion.seams
+                and motion.joints.tobytes() == self.motion.joints.tobytes())
+        self.motion = motion
+        self.playback.set_length(motion.frames)
+        self._update_loop_span()
+        if not same:
+            self.viewport.set_motion(motion)
+            self.plots.set_motion(motion)
+        self._on_position(self.playback.position)
+
+    def _on_position(self, frame: float) -> None:
+        self.timeline_view.set_playhead(frame)
+        self.viewport.set_frame(frame)
+        self.plots.set_playhead(frame)
+        self._update_loop_span()
+        total = self.motion.frames
+        self.time_label.setText(f"{frame / FPS:6.2f} s / {total / FPS:.2f} s   frame {int(frame)}/{max(total - 1, 0)}")
+
+    def _on_scrub(self, frame: float) -> None:
+        self.playback.pause()
+        self.playback.seek(frame)
+
+    def _on_selection(self) -> None:
+        index = self.selection.index
+        if index is not None and not self.playback.playing:
+            start = self.editor.timeline.start_frames()[index]
+            end = start + self.editor.timeline[index].display_frames
+            if not start <= self.playback.position < end:
+                self.playback.seek(start)
+        self._update_loop_span()
+
+    def _on_busy(self, busy: bool) -> None:
+        for name in ("generate_all", "generate_from", "regenerate", "refresh_stale"):
+            self.actions_by_name[name].setEnabled(not busy)
+        self.actions_by_name["cancel"].setEnabled(busy)
+        if busy:
+            self.stall_meter.start()
+            self.stall_label.setText("generating…")
+        else:
+            self.longest_stall = self.stall_meter.stop()
+            self.stall_label.setText(f"longest GUI stall while generating: {1000 * self.longest_stall:.0f} ms")
+
+    def _on_model_ready(self, loaded: LoadedModel) -> None:
+        self.model_label.setText(f"Model: {loaded.description}")
+        timeline = self.editor.timeline
+        timeline.set_settings(Settings(fps=timeline.settings.fps, model=loaded.name,
+                                       model_hash=loaded.content_hash))
+
+    # ----- edits
+    def _with_selected(self, action) -> None:
+        index = self.selection.index
+        if index is None:
+            raise_no_selection()
+        action(index)
+
+    def add_segment(self) -> None:
+        segment = self.editor.add("a person walks forward")
+        self.selection.select(self.editor.timeline.index_of(segment.id))
+        self.timeline_view.open_prompt_editor(self.selection.index)
+
+    def insert_segment(self) -> None:
+        index = self.selection.index if self.selection.index is not None else 0
+        segment = self.editor.insert(index, "a person stands still")
+        self.selection.select(self.editor.timeline.index_of(segment.id))
+        self.timeline_view.open_prompt_editor(self.selection.index)
+
+    def delete_segment(self) -> None:
+        index = self.selection.index
+        if index is None:
+            raise_no_selection()
+        self.editor.delete(index)
+        self.selection.select(min(index, len(self.editor.timeline) - 1) if len(self.editor.timeline) else None)
+
+    def _move_selected(self, offset: int) -> None:
+        index = self.selection.index
+        if index is None:
+            raise_no_selection()
+        destination = index + offset
+        if 0 <= destination < len(self.editor.timeline):
+            self.editor.move(index, destination)
+
+    def _flip_take(self, offset: int) -> None:
+        index = self.selection.index
+        if index is None:
+            raise_no_selection()
+        segment = self.editor.timeline[index]
+        if segment.takes:
+            current = segment.active_take if segment.active_take is not None else 0
+            self.editor.select_take(index, (current + offset) % len(segment.takes))
+
+    # ----- playback
+    def _jump_segment(self, offset: int) -> None:
+        timeline = self.editor.timeline
+        if not len(timeline):
+            return
+        current = timeline.segment_at_frame(self.playback.position) or 0
+        starts = timeline.start_frames()
+        # "previous" from inside a segment goes to its own start first, as in video editors
+        if offset < 0 and self.playback.position > starts[current] + 0.5:
+            target = current
+        else:
+            target = min(max(current + offset, 0), len(timeline) - 1)
+        self.selection.select(target)
+        self.playback.seek(starts[target])
+
+    def _on_loop_choice(self, index: int) -> None:
+        self.playback.clock.loop = self.loop_choice.itemData(index)
+        self._update_loop_span()
+
+    def _cycle_loop(self) -> None:
+        self.loop_choice.setCurrentIndex((self.loop_choice.currentIndex() + 1) % self.loop_choice.count())
+
+    def _set_loop_point(self, which: str) -> None:
+        clock = self.playback.clock
+        if which == "a":
+            clock.range_a = self.playback.position
+        else:
+            clock.range_b = self.playback.position
+        if clock.range_a is not None and clock.range_b is not None:
+            self.loop_choice.setCurrentIndex(self.loop_choice.findData(LoopMode.RANGE))
+        self._update_loop_span()
+
+    def _update_loop_span(self) -> None:
+        clock = self.playback.clock
+        timeline = self.editor.timeline
+        index = self.selection.index
+        if index is None and len(timeline):
+            index = timeline.segment_at_frame(clock.position)
+        if index is not None and index < len(timeline):
+            start = timeline.start_frames()[index]
+            clock.segment_span = (start, start + timeline[index].display_frames)
+        else:
+            clock.segment_span = None
+        shown = None
+        if clock.loop in (LoopMode.SEGMENT, LoopMode.RANGE):
+            low, high = clock.loop_span()
+            shown = (low, high + (1 if clock.loop is LoopMode.SEGMENT else 0))
+        if shown != self.timeline_view.loop_range:
+            self.timeline_view.loop_range = shown
+            self.timeline_view.update()
+
+    def _change_speed(self, offset: int) -> None:
+        index = min(max(self.speed_choice.currentIndex() + offset, 0), self.speed_choice.count() - 1)
+        self.speed_choice.setCurrentIndex(index)
+
+    def _set_render_option(self, option: str, value: bool) -> None:
+        renderer = self.viewport.renderer
+        if renderer is not None:
+            setattr(renderer.options, option, bool(value))
+            self.viewport.update()
+
+    # ----- help
+    def show_shortcuts(self) -> None:
+        from PySide6.QtWidgets import QMessageBox
+
+        rows = "".join(f"<tr><td><b>{', '.join(keys)}</b></td><td>{text.replace('&', '')}</td></tr>"
+                       for text, keys in SHORTCUTS.values() if keys)
+        QMessageBox.information(self, "Keyboard shortcuts", f"<table cellspacing=4>{rows}</table>")
+
+    # ----- closing
+    def closeEvent(self, event: QCloseEvent) -> None:
+        if not self.files.confirm_discard():
+            event.ignore()
+            return
+        self.generation.shutdown()
+        self.playback.pause()
+        self.files.close_cleanly()
+        self.viewport.release_gl()
+        event.accept()
+
+
+def raise_no_selection() -> None:
+    from amd_core.errors import InvalidInputError
+
+    raise InvalidInputError("select a segment first: click its block on the timeline")

@@ -1,0 +1,114 @@
+"""Motion plots synced to the playhead: joint speeds, foot contacts, root height, seams."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES
+from amd_core.timeline import FPS
+from amd_studio.ui.motion import TimelineMotion
+
+# What a choreographer usually watches: the hands, the feet and the pelvis.
+DEFAULT_SPEED_JOINTS = (0, 20, 21, 10, 11)
+JOINT_CHOICES = {
+    "hands and feet": DEFAULT_SPEED_JOINTS,
+    "pelvis": (0,),
+    "hands": (20, 21),
+    "feet": (10, 11),
+    "head": (15,),
+}
+LINE_COLOURS = ((230, 159, 0), (86, 180, 233), (0, 158, 115), (240, 228, 66), (204, 121, 167))
+
+
+def joint_speeds(joints: np.ndarray, fps: float = FPS) -> np.ndarray:
+    """Speed (N, J) in m/s by central differences (one-sided at the ends)."""
+    if len(joints) < 2:
+        return np.zeros(joints.shape[:2], dtype=np.float32)
+    return (np.linalg.norm(np.gradient(joints, axis=0), axis=-1) * fps).astype(np.float32)
+
+
+class MotionPlots(QWidget):
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        pg.setConfigOptions(antialias=True)
+        self._motion: TimelineMotion | None = None
+        self.joints_choice = QComboBox()
+        self.joints_choice.addItems(list(JOINT_CHOICES))
+        self.joints_choice.currentTextChanged.connect(lambda _: self._redraw())
+        header = QHBoxLayout()
+        header.addWidget(QLabel("Speed of"))
+        header.addWidget(self.joints_choice)
+        header.addStretch(1)
+
+        self.graphics = pg.GraphicsLayoutWidget()
+        self.graphics.setBackground((32, 33, 36))
+        self.speed = self.graphics.addPlot(row=0, col=0, title="joint speed (m/s)")
+        self.contacts = self.graphics.addPlot(row=1, col=0, title="foot contacts")
+        self.height_plot = self.graphics.addPlot(row=2, col=0, title="root height (m)")
+        self.plots = (self.speed, self.contacts, self.height_plot)
+        for plot in self.plots[1:]:
+            plot.setXLink(self.speed)
+        for plot in self.plots:
+            plot.showGrid(x=True, y=True, alpha=0.2)
+            plot.setMouseEnabled(x=True, y=False)
+            plot.setLabel("bottom", "time (s)")
+        self.speed.addLegend(offset=(-5, 5))
+        self.contacts.getAxis("left").setTicks([[(i + 0.5, JOINT_NAMES[j]) for i, j in enumerate(FOOT_JOINTS)]])
+        self.playheads = [pg.InfiniteLine(angle=90, pen=pg.mkPen((255, 70, 70), width=2)) for _ in self.plots]
+        for plot, line in zip(self.plots, self.playheads):
+            plot.addItem(line, ignoreBounds=True)
+        self._seam_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(header)
+        layout.addWidget(self.graphics, 1)
+
+    def selected_joints(self) -> tuple[int, ...]:
+        return JOINT_CHOICES[self.joints_choice.currentText()]
+
+    def set_motion(self, motion: TimelineMotion) -> None:
+        self._motion = motion
+        self._redraw()
+
+    def set_playhead(self, frame: float) -> None:
+        for line in self.playheads:
+            line.setValue(frame / FPS)
+
+    @property
+    def seam_times(self) -> list[float]:
+        return sorted({line.value() for plot, line in self._seam_lines})
+
+    def _redraw(self) -> None:
+        for plot in self.plots:
+            for item in plot.listDataItems():
+                plot.removeItem(item)
+        for plot, line in self._seam_lines:
+            plot.removeItem(line)
+        self._seam_lines = []
+        self.speed.legend.clear()
+        motion = self._motion
+        if motion is None or motion.frames == 0:
+            return
+        seconds = np.arange(motion.frames) / FPS
+        # frames without a motion (pose held) are left out rather than drawn as flat lines
+        mask = motion.has_motion
+        speeds = joint_speeds(motion.joints)
+        for number, joint in enumerate(self.selected_joints()):
+            values = np.where(mask, speeds[:, joint], np.nan)
+            colour = LINE_COLOURS[number % len(LINE_COLOURS)]
+            self.speed.plot(seconds, values, pen=pg.mkPen(colour, width=1.5), name=JOINT_NAMES[joint],
+                            connect="finite")
+        for number in range(len(FOOT_JOINTS)):
+            values = np.where(mask, number + 0.1 + 0.8 * motion.contacts[:, number], np.nan)
+            self.contacts.plot(seconds, values, pen=pg.mkPen(LINE_COLOURS[number], width=1.5), connect="finite")
+        self.height_plot.plot(seconds, np.where(mask, motion.joints[:, 0, 1], np.nan),
+                              pen=pg.mkPen((200, 200, 210), width=1.5), connect="finite")
+        for seam in motion.seams:
+            for plot in self.plots:
+                pen = pg.mkPen((160, 160, 160), style=pg.QtCore.Qt.PenStyle.DashLine)
+                line = pg.InfiniteLine(seam / FPS, angle=90, pen=pen)
+                plot.addItem(line, ignoreBounds=True)
+                self._seam_lines.append((plot, line))
+        self.speed.setXRange(0, max(motion.frames - 1, 1) / FPS, padding=0.01)

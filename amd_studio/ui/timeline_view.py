@@ -1,0 +1,356 @@
+"""The timeline editor: a time ruler with the playhead, and the segments as blocks under it.
+
+Block width is the segment's duration. Click selects, double-click edits the prompt in place,
+dragging a block reorders, dragging its right edge sets its duration, dragging on the ruler
+scrubs. Every edit goes through the `TimelineEditor`, so it is undoable.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
+from PySide6.QtGui import QAction, QBrush, QColor, QFont, QMouseEvent, QPainter, QPainterPath, QPen
+from PySide6.QtWidgets import QLineEdit, QMenu, QSizePolicy, QWidget
+
+from amd_core.errors import AmdError
+from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment, SegmentState
+from amd_studio.ui.palette import segment_colour
+from amd_studio.ui.selection import Selection
+from amd_studio.ui.undo import TimelineEditor
+
+RULER_HEIGHT = 24
+BLOCK_TOP = RULER_HEIGHT + 6
+BLOCK_HEIGHT = 62
+MARGIN = 10
+EDGE_GRAB = 6  # pixels either side of a block's right edge that grab the edge
+DRAG_START = 6  # pixels of motion before a press on a block becomes a drag
+
+STATE_COLOURS = {
+    SegmentState.EMPTY: QColor(90, 90, 96),
+    SegmentState.QUEUED: QColor(120, 140, 170),
+    SegmentState.STALE: QColor(200, 150, 60),
+    SegmentState.FAILED: QColor(220, 60, 60),
+}
+
+
+class _Drag(enum.Enum):
+    NONE = 0
+    SCRUB = 1
+    PRESSED = 2  # on a block, not yet moved far enough to be a drag
+    REORDER = 3
+    RESIZE = 4
+
+
+@dataclass
+class _DragState:
+    kind: _Drag = _Drag.NONE
+    index: int = -1
+    press_x: float = 0.0
+    x: float = 0.0
+    frames: int = 0  # preview duration while resizing
+    pixels_per_frame: float = 1.0  # frozen during a resize so the block does not jump
+
+
+class TimelineView(QWidget):
+    """Draws `editor.timeline`; reports scrubbing as `seek_requested(frame)`."""
+
+    seek_requested = Signal(float)
+    prompt_editor_closed = Signal()
+
+    def __init__(self, editor: TimelineEditor, selection: Selection, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.editor = editor
+        self.selection = selection
+        self.playhead = 0.0
+        self.loop_range: tuple[float, float] | None = None
+        self.context_actions: list[QAction] = []
+        self._drag = _DragState()
+        self._prompt_edit: QLineEdit | None = None
+        self._prompt_index = -1
+        self._connected = None
+        self.setMouseTracking(True)
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
+        self.setMinimumHeight(BLOCK_TOP + BLOCK_HEIGHT + 10)
+        self.setAccessibleName("Timeline")
+        selection.changed.connect(self.update)
+        self.bind_timeline()
+
+    def sizeHint(self) -> QSize:
+        return QSize(900, BLOCK_TOP + BLOCK_HEIGHT + 10)
+
+    def bind_timeline(self) -> None:
+        """Follow `editor.timeline` (call again after the document was replaced)."""
+        if self._connected is not None:
+            self._connected.changed.disconnect(self._on_changed)
+        self._connected = self.editor.timeline
+        self._connected.changed.connect(self._on_changed)
+        self.update()
+
+    def _on_changed(self) -> None:
+        if self._prompt_edit is not None and self._prompt_index >= len(self.editor.timeline):
+            self.close_prompt_editor(commit=False)
+        self.update()
+
+    # ----- geometry
+    def pixels_per_frame(self) -> float:
+        total = max(self.editor.timeline.total_frames(), MIN_FRAMES)
+        return max(self.width() - 2 * MARGIN, 50) / total
+
+    def x_of(self, frame: float) -> float:
+        return MARGIN + frame * self.pixels_per_frame()
+
+    def frame_at(self, x: float) -> float:
+        return (x - MARGIN) / self.pixels_per_frame()
+
+    def block_rect(self, index: int) -> QRectF:
+        timeline = self.editor.timeline
+        start = timeline.start_frames()[index]
+        frames = timeline[index].display_frames
+        ppf = self.pixels_per_frame()
+        return QRectF(MARGIN + start * ppf, BLOCK_TOP, frames * ppf, BLOCK_HEIGHT)
+
+    def block_at(self, point: QPointF) -> int | None:
+        for index in range(len(self.editor.timeline)):
+            if self.block_rect(index).adjusted(0, 0, EDGE_GRAB, 0).contains(point):
+                return index
+        return None
+
+    def _on_right_edge(self, index: int, x: float) -> bool:
+        return abs(x - self.block_rect(index).right()) <= EDGE_GRAB
+
+    def _drop_position(self, x: float) -> int:
+        """Gap index 0..len where a dragged block would land."""
+        for index in range(len(self.editor.timeline)):
+            if x < self.block_rect(index).center().x():
+                return index
+        return len(self.editor.timeline)
+
+    # ----- mouse
+    def mousePressEvent(self, event: QMouseEvent) -> None:
+        position = event.position()
+        if event.button() != Qt.MouseButton.LeftButton:
+            return super().mousePressEvent(event)
+        self.setFocus()
+        if position.y() < BLOCK_TOP:
+            self._drag = _DragState(_Drag.SCRUB)
+            self._scrub(position.x())
+            return
+        index = self.block_at(position)
+        if index is None:
+            self.selection.select(None)
+            return
+        self.selection.select(index)
+        if self._on_right_edge(index, position.x()):
+            segment = self.editor.timeline[index]
+            self._drag = _DragState(_Drag.RESIZE, index, position.x(), position.x(),
+                                    segment.display_frames, self.pixels_per_frame())
+        else:
+            self._drag = _DragState(_Drag.PRESSED, index, position.x(), position.x())
+
+    def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        x = event.position().x()
+        drag = self._drag
+        if drag.kind is _Drag.NONE:
+            index = self.block_at(event.position())
+            edge = index is not None and self._on_right_edge(index, x)
+            self.setCursor(Qt.CursorShape.SizeHorCursor if edge else Qt.CursorShape.ArrowCursor)
+            return
+        drag.x = x
+        if drag.kind is _Drag.SCRUB:
+            self._scrub(x)
+        elif drag.kind is _Drag.PRESSED and abs(x - drag.press_x) >= DRAG_START:
+            drag.kind = _Drag.REORDER
+            self.setCursor(Qt.CursorShape.ClosedHandCursor)
+        elif drag.kind is _Drag.RESIZE:
+            rect = self.block_rect(drag.index)
+            frames = round((x - rect.left()) / drag.pixels_per_frame)
+            drag.frames = int(min(max(frames, MIN_FRAMES), MAX_FRAMES))
+        self.update()
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        drag, self._drag = self._drag, _DragState()
+        self.setCursor(Qt.CursorShape.ArrowCursor)
+        try:
+            if drag.kind is _Drag.REORDER:
+                gap = self._drop_position(event.position().x())
+                destination = gap - 1 if gap > drag.index else gap
+                if destination != drag.index:
+                    self.editor.move(drag.index, destination)
+            elif drag.kind is _Drag.RESIZE:
+                segment = self.editor.timeline[drag.index]
+                if drag.frames != segment.display_frames or segment.frames is None:
+                    if drag.frames != segment.display_frames:
+                        self.editor.set_frames(drag.index, drag.frames)
+        except AmdError as error:
+            self.window().statusBar().showMessage(str(error), 6000)
+        self.update()
+
+    def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
+        index = self.block_at(event.position())
+        if index is not None and event.position().y() >= BLOCK_TOP:
+            self.open_prompt_editor(index)
+
+    def contextMenuEvent(self, event) -> None:
+        index = self.block_at(QPointF(event.pos()))
+        if index is not None:
+            self.selection.select(index)
+        if self.context_actions:
+            menu = QMenu(self)
+            menu.addActions(self.context_actions)
+            menu.exec(event.globalPos())
+
+    def _scrub(self, x: float) -> None:
+        total = self.editor.timeline.total_frames()
+        frame = min(max(self.frame_at(x), 0.0), max(total - 1, 0))
+        self.seek_requested.emit(frame)
+
+    # ----- prompt editing in place
+    def open_prompt_editor(self, index: int) -> None:
+        self.close_prompt_editor(commit=True)
+        rect = self.block_rect(index).adjusted(3, 3, -3, 0).toRect()
+        rect.setHeight(24)
+        editor = QLineEdit(self.editor.timeline[index].prompt, self)
+        editor.setObjectName("promptEditor")
+        editor.setGeometry(rect)
+        editor.selectAll()
+        editor.returnPressed.connect(lambda: self.close_prompt_editor(commit=True))
+        editor.editingFinished.connect(lambda: self.close_prompt_editor(commit=True))
+        editor.installEventFilter(self)
+        self._prompt_edit, self._prompt_index = editor, index
+        editor.show()
+        editor.setFocus()
+
+    def close_prompt_editor(self, commit: bool) -> None:
+        editor, index = self._prompt_edit, self._prompt_index
+        if editor is None:
+            return
+        self._prompt_edit, self._prompt_index = None, -1
+        text = editor.text()
+        editor.removeEventFilter(self)
+        editor.hide()
+        editor.deleteLater()
+        if commit and 0 <= index < len(self.editor.timeline):
+            try:
+                self.editor.set_prompt(index, text)
+            except AmdError as error:
+                self.window().statusBar().showMessage(str(error), 6000)
+        self.prompt_editor_closed.emit()
+        self.setFocus()
+
+    def eventFilter(self, watched, event) -> bool:
+        if watched is self._prompt_edit and event.type() == event.Type.KeyPress:
+            if event.key() == Qt.Key.Key_Escape:
+                self.close_prompt_editor(commit=False)
+                return True
+        return super().eventFilter(watched, event)
+
+    # ----- painting
+    def set_playhead(self, frame: float) -> None:
+        if frame != self.playhead:
+            old = self.x_of(self.playhead)
+            self.playhead = frame
+            new = self.x_of(frame)
+            # repaint only the strips the playhead left and entered
+            self.update(int(old) - 3, 0, 7, self.height())
+            self.update(int(new) - 3, 0, 7, self.height())
+
+    def paintEvent(self, event) -> None:
+        painter = QPainter(self)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        painter.fillRect(self.rect(), QColor(32, 33, 36))
+        self._paint_ruler(painter)
+        timeline = self.editor.timeline
+        selected = self.selection.index
+        for index, segment in enumerate(timeline.segments):
+            rect = self.block_rect(index)
+            if self._drag.kind is _Drag.RESIZE and index == self._drag.index:
+                rect.setWidth(self._drag.frames * self._drag.pixels_per_frame)
+            if self._drag.kind is _Drag.REORDER and index == self._drag.index:
+                rect.translate(self._drag.x - self._drag.press_x, -4)
+                painter.setOpacity(0.75)
+            self._paint_block(painter, rect, index, segment, index == selected)
+            painter.setOpacity(1.0)
+        if not timeline.segments:
+            painter.setPen(QColor(170, 170, 170))
+            painter.drawText(self.rect().adjusted(0, BLOCK_TOP, 0, 0), Qt.AlignmentFlag.AlignCenter,
+                             "No segments yet: Segment > Add segment (Ctrl+N)")
+        if self._drag.kind is _Drag.REORDER:
+            gap = self._drop_position(self._drag.x)
+            x = MARGIN if gap == 0 else self.block_rect(gap - 1).right()
+            painter.setPen(QPen(QColor(255, 255, 255), 3))
+            painter.drawLine(QPointF(x, BLOCK_TOP - 2), QPointF(x, BLOCK_TOP + BLOCK_HEIGHT + 2))
+        self._paint_playhead(painter)
+        painter.end()
+
+    def _paint_ruler(self, painter: QPainter) -> None:
+        painter.fillRect(QRectF(0, 0, self.width(), RULER_HEIGHT), QColor(44, 45, 50))
+        total = self.editor.timeline.total_frames()
+        ppf = self.pixels_per_frame()
+        if self.loop_range is not None:
+            low, high = self.loop_range
+            painter.fillRect(QRectF(self.x_of(low), 0, (high - low) * ppf, RULER_HEIGHT),
+                             QColor(80, 120, 200, 110))
+        seconds_per_label = next(s for s in (1, 2, 5, 10, 30, 60, 1e9) if s * FPS * ppf >= 48)
+        painter.setFont(QFont(self.font().family(), 8))
+        second = 0
+        while second * FPS <= max(total, 1):
+            x = self.x_of(second * FPS)
+            major = second % seconds_per_label == 0
+            painter.setPen(QColor(170, 170, 175) if major else QColor(95, 95, 100))
+            painter.drawLine(QPointF(x, RULER_HEIGHT - (10 if major else 5)), QPointF(x, RULER_HEIGHT))
+            if major:
+                painter.drawText(QPointF(x + 3, 11), f"{second}s")
+            second += 1
+
+    def _paint_block(self, painter: QPainter, rect: QRectF, index: int, segment: Segment,
+                     selected: bool) -> None:
+        state = segment.status.state
+        base = QColor(*segment_colour(index))
+        fill = base if state in (SegmentState.DONE, SegmentState.GENERATING) else base.darker(230)
+        path = QPainterPath()
+        path.addRoundedRect(rect.adjusted(1, 0, -1, 0), 5, 5)
+        painter.fillPath(path, fill)
+        if state is SegmentState.STALE:
+            painter.fillPath(path, QBrush(QColor(255, 200, 80, 90), Qt.BrushStyle.BDiagPattern))
+        if state is SegmentState.GENERATING:
+            done = QRectF(rect.left() + 1, rect.bottom() - 6, (rect.width() - 2) * segment.status.progress, 5)
+            painter.fillRect(done, QColor(255, 255, 255))
+        border = QColor(255, 255, 255) if selected else STATE_COLOURS.get(state, base.darker(150))
+        painter.setPen(QPen(border, 2.5 if selected else 1.2))
+        painter.drawPath(path)
+
+        dark_text = state in (SegmentState.DONE, SegmentState.GENERATING) and base.lightness() > 140
+        painter.setPen(QColor(20, 20, 20) if dark_text else QColor(235, 235, 235))
+        inner = rect.adjusted(6, 4, -6, -8)
+        metrics = painter.fontMetrics()
+        title = metrics.elidedText(f"{index + 1}  {segment.prompt}", Qt.TextElideMode.ElideRight, int(inner.width()))
+        painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, title)
+        frames = self._drag.frames if (self._drag.kind is _Drag.RESIZE and index == self._drag.index) \
+            else segment.display_frames
+        auto = " auto" if segment.frames is None and segment.take is None else ""
+        details = f"{frames / FPS:.1f} s{auto} · {segment.status.label()}"
+        if len(segment.takes) > 1:
+            details += f" · take {segment.active_take + 1}/{len(segment.takes)}"
+        details = metrics.elidedText(details, Qt.TextElideMode.ElideRight, int(inner.width() - 14))
+        painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, details)
+        if segment.locked:
+            self._paint_lock(painter, QPointF(rect.right() - 14, rect.bottom() - 20))
+
+    @staticmethod
+    def _paint_lock(painter: QPainter, at: QPointF) -> None:
+        painter.setPen(QPen(QColor(250, 250, 250), 1.6))
+        painter.setBrush(Qt.BrushStyle.NoBrush)
+        painter.drawArc(QRectF(at.x() + 1.5, at.y(), 7, 8), 0, 180 * 16)
+        painter.setBrush(QColor(250, 250, 250))
+        painter.drawRect(QRectF(at.x(), at.y() + 4, 10, 7))
+        painter.setBrush(Qt.BrushStyle.NoBrush)
+
+    def _paint_playhead(self, painter: QPainter) -> None:
+        x = self.x_of(self.playhead)
+        painter.setPen(QPen(QColor(255, 70, 70), 2))
+        painter.drawLine(QPointF(x, 0), QPointF(x, self.height()))
+        painter.setBrush(QColor(255, 70, 70))
+        painter.drawPolygon([QPointF(x - 5, 0), QPointF(x + 5, 0), QPointF(x, 7)])

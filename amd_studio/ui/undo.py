@@ -1,0 +1,133 @@
+"""Undoable edits of the timeline document: each edit is a QUndoCommand over a snapshot.
+
+An edit runs once against the `Timeline` (so a bad value raises before anything is pushed),
+and the command remembers the document before and after. The status of segments being
+generated right now is live information, not history: restoring a snapshot keeps it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from PySide6.QtGui import QUndoCommand, QUndoStack
+
+from amd_core.timeline import Segment, SegmentState, Status, Take, Timeline, TimelineState
+
+_LIVE = (SegmentState.QUEUED, SegmentState.GENERATING)
+
+
+def _with_live_status(target: TimelineState, current: Timeline) -> TimelineState:
+    live = {s.id: s.status for s in current.segments if s.status.state in _LIVE}
+    segments = []
+    for segment in target.segments:
+        if segment.id in live:
+            segment = segment.replace(status=live[segment.id])
+        elif segment.status.state in _LIVE:
+            # a job that has ended since this snapshot was taken
+            state = SegmentState.STALE if segment.has_motion else SegmentState.EMPTY
+            segment = segment.replace(status=Status(state))
+        segments.append(segment)
+    return TimelineState(tuple(segments), target.settings)
+
+
+class SnapshotCommand(QUndoCommand):
+    def __init__(self, timeline: Timeline, text: str, before: TimelineState, after: TimelineState,
+                 merge_key: Any = None):
+        super().__init__(text)
+        self._timeline = timeline
+        self._before = before
+        self._after = after
+        self._merge_key = merge_key
+        self._first = True
+
+    def redo(self) -> None:
+        if self._first:  # the edit already ran when the command was made
+            self._first = False
+            return
+        self._timeline.restore(_with_live_status(self._after, self._timeline))
+
+    def undo(self) -> None:
+        self._timeline.restore(_with_live_status(self._before, self._timeline))
+
+    def id(self) -> int:
+        return 1 if self._merge_key is not None else -1
+
+    def mergeWith(self, other: QUndoCommand) -> bool:
+        # consecutive edits of the same field of the same segment (typing a seed) are one step
+        if not isinstance(other, SnapshotCommand) or other._merge_key != self._merge_key:
+            return False
+        self._after = other._after
+        return True
+
+
+class TimelineEditor:
+    """Every user edit of the timeline, each one undoable. Views call these, never the document."""
+
+    def __init__(self, timeline: Timeline, stack: QUndoStack):
+        self.timeline = timeline
+        self.stack = stack
+
+    def set_timeline(self, timeline: Timeline) -> None:
+        self.timeline = timeline
+        self.stack.clear()
+
+    def _edit(self, text: str, change: Callable[[], Any], merge_key: Any = None) -> Any:
+        before = self.timeline.snapshot()
+        result = change()
+        after = self.timeline.snapshot()
+        if after != before:  # tuples compare by identity first, so this is cheap
+            self.stack.push(SnapshotCommand(self.timeline, text, before, after, merge_key))
+        return result
+
+    # ----- structure
+    def add(self, prompt: str, frames: int | None = None) -> Segment:
+        return self._edit("Add segment", lambda: self.timeline.add(prompt, frames))
+
+    def insert(self, index: int, prompt: str) -> Segment:
+        def change() -> Segment:
+            segment = Segment(prompt=prompt, seed=self.timeline.next_seed())
+            return self.timeline.insert(index, segment)
+
+        return self._edit("Insert segment", change)
+
+    def insert_segment(self, index: int, segment: Segment, text: str = "Insert segment") -> Segment:
+        return self._edit(text, lambda: self.timeline.insert(index, segment))
+
+    def duplicate(self, index: int) -> Segment:
+        return self._edit("Duplicate segment", lambda: self.timeline.duplicate(index))
+
+    def delete(self, index: int) -> Segment:
+        return self._edit("Delete segment", lambda: self.timeline.delete(index))
+
+    def move(self, source: int, destination: int) -> None:
+        self._edit("Move segment", lambda: self.timeline.move(source, destination))
+
+    # ----- one segment
+    def set_prompt(self, index: int, prompt: str) -> None:
+        self._edit("Edit prompt", lambda: self.timeline.set_prompt(index, prompt))
+
+    def set_frames(self, index: int, frames: int | None) -> None:
+        key = ("frames", self.timeline[index].id)
+        self._edit("Set duration", lambda: self.timeline.set_frames(index, frames), key)
+
+    def set_seed(self, index: int, seed: int) -> None:
+        key = ("seed", self.timeline[index].id)
+        self._edit("Set seed", lambda: self.timeline.set_seed(index, seed), key)
+
+    def set_locked(self, index: int, locked: bool) -> None:
+        self._edit("Lock segment" if locked else "Unlock segment",
+                   lambda: self.timeline.set_locked(index, locked))
+
+    def select_take(self, index: int, take_index: int) -> None:
+        self._edit("Select take", lambda: self.timeline.select_take(index, take_index))
+
+    def add_take(self, index: int, take: Take, text: str = "Generate segment") -> None:
+        """A new active take; the segment's seed becomes the take's, so the take can be remade."""
+
+        def change() -> None:
+            if take.seed != self.timeline[index].seed:
+                self.timeline.update(index, lambda segment: segment.replace(seed=take.seed))
+            self.timeline.add_take(index, take)
+
+        self._edit(text, change)

@@ -1,0 +1,196 @@
+"""The generation worker: drives the plain `Generator` on a QThread and reports by signals.
+
+The worker owns no Qt widgets and touches none; everything it learns goes out as a queued
+signal. Cancelling sets an event the loop checks between two sampling steps, then closes the
+generator, so a cancel takes effect within one step. The model is loaded on this thread the
+first time it is needed, so the window appears at once and never waits for it.
+"""
+
+from __future__ import annotations
+
+import threading
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QObject, QThread, Signal, Slot
+
+from amd_core.errors import AmdError
+from amd_core.features import features_to_joints
+from amd_core.generation.requests import Progress, SegmentResult
+from amd_studio.ui.generation_plan import GenerationPlan
+
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedModel:
+    """A ready generator and what the status bar and the project file say about it."""
+
+    generator: Any  # amd_core.generation.generator.Generator
+    name: str
+    content_hash: str
+    description: str
+
+
+GeneratorFactory = Callable[[], LoadedModel]
+
+
+def checkpoint_loader(model: str, steps: int | None = None) -> GeneratorFactory:
+    """A factory loading checkpoint `model` (name or folder) with `steps` sampling steps."""
+
+    def load() -> LoadedModel:
+        from amd_core.checkpoint import load_checkpoint
+        from amd_core.generation.generator import Generator
+
+        checkpoint = load_checkpoint(model)
+        settings = {} if steps is None else {"steps": steps}
+        generator = Generator.from_checkpoint(checkpoint, **settings)
+        config = checkpoint.config
+        trained = getattr(config, "data_id", "") != "untrained"
+        description = f"{checkpoint.name} ({'trained' if trained else 'untrained weights'}, " \
+                      f"{generator.steps} steps, hash {checkpoint.content_hash[:8]})"
+        return LoadedModel(generator, checkpoint.name, checkpoint.content_hash, description)
+
+    return load
+
+
+class GeneratorHolder:
+    """Builds the generator once, on first use, on whichever thread asks (the worker's)."""
+
+    def __init__(self, factory: GeneratorFactory):
+        self._factory = factory
+        self._generator = None
+        self._lock = threading.Lock()
+
+    def get(self):
+        with self._lock:
+            if self._generator is None:
+                self._generator = self._factory()
+            return self._generator
+
+    @property
+    def loaded(self):
+        return self._generator
+
+
+class GenerationWorker(QObject):
+    """Runs one `GenerationPlan`; create one per job and move it to a QThread."""
+
+    model_loading = Signal()
+    model_ready = Signal(object)  # the LoadedModel, so the window can name it
+    segment_started = Signal(str, int)  # segment id, frames
+    progress = Signal(str, int, int, object)  # segment id, step, total steps, preview joints
+    segment_finished = Signal(str, object)  # segment id, SegmentResult
+    segment_failed = Signal(str, str)  # segment id, reason
+    job_failed = Signal(str)  # a problem before any segment ran (the model did not load)
+    finished = Signal(bool)  # True when cancelled
+
+    def __init__(self, holder: GeneratorHolder, plan: GenerationPlan):
+        super().__init__()
+        self._holder = holder
+        self._plan = plan
+        self._cancel = threading.Event()
+
+    def cancel(self) -> None:
+        """Thread-safe: the loop stops before the next sampling step."""
+        self._cancel.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    @Slot()
+    def run(self) -> None:
+        try:
+            self._run()
+        finally:
+            self.finished.emit(self._cancel.is_set())
+
+    def _load(self):
+        if self._holder.loaded is None:
+            self.model_loading.emit()
+        try:
+            loaded = self._holder.get()
+        except AmdError as error:
+            self.job_failed.emit(str(error))
+            return None
+        except Exception as error:  # noqa: BLE001 - reported to the user, the studio keeps running
+            self.job_failed.emit(f"the model could not be loaded: {error}\n{traceback.format_exc(limit=3)}")
+            return None
+        self.model_ready.emit(loaded)
+        return loaded.generator
+
+    def _run(self) -> None:
+        generator = self._load()
+        if generator is None:
+            return
+        previous: SegmentResult | None = None
+        prefix = self._plan.prefix
+        for step in self._plan.steps:
+            if self._cancel.is_set():
+                return
+            if not step.generates:
+                previous = step.held
+                prefix = np.concatenate([prefix, step.held.features], axis=0)
+                continue
+            result = self._generate(generator, step, previous, prefix)
+            if result is None:
+                return  # failed or cancelled: later segments would lack their condition
+            previous = result
+            prefix = np.concatenate([prefix, result.features], axis=0)
+
+    def _generate(self, generator, step, previous, prefix) -> SegmentResult | None:
+        frames = step.request.frames
+        self.segment_started.emit(step.segment_id, frames or 0)
+        stream = generator.generate_segment(step.request, previous, step.index)
+        try:
+            for item in stream:
+                if self._cancel.is_set():
+                    return None
+                if isinstance(item, Progress):
+                    joints = _placed_preview(prefix, item.preview_features)
+                    self.progress.emit(step.segment_id, item.step, item.total_steps, joints)
+                elif isinstance(item, SegmentResult):
+                    self.segment_finished.emit(step.segment_id, item)
+                    return item
+        except AmdError as error:
+            self.segment_failed.emit(step.segment_id, str(error))
+        except Exception as error:  # noqa: BLE001 - a broken model must not take the studio down
+            self.segment_failed.emit(step.segment_id, f"{type(error).__name__}: {error}")
+        finally:
+            stream.close()
+        return None
+
+
+def _placed_preview(prefix: np.ndarray, preview: np.ndarray) -> np.ndarray:
+    """The preview's joints where they will play: decoded after everything before them."""
+    rows = preview.shape[0]
+    # The root path is integrated over every frame before, so the prefix is decoded with it.
+    features = np.concatenate([prefix, preview], axis=0) if len(prefix) else preview
+    return features_to_joints(features)[-rows:].astype(np.float32)
+
+
+class WorkerThread:
+    """A QThread running one worker; `stop()` cancels and joins (never leaves a thread alive)."""
+
+    def __init__(self, worker: GenerationWorker, parent: QObject | None = None):
+        self.worker = worker
+        self.thread = QThread(parent)
+        self.thread.setObjectName("generation")
+        worker.moveToThread(self.thread)
+        self.thread.started.connect(worker.run)
+        worker.finished.connect(self.thread.quit)
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def stop(self, timeout_ms: int = 30_000) -> bool:
+        self.worker.cancel()
+        self.thread.quit()
+        return self.thread.wait(timeout_ms)
+
+    @property
+    def running(self) -> bool:
+        return self.thread.isRunning()
