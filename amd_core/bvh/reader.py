@@ -17,7 +17,7 @@ import numpy as np
 
 from amd_core.bvh.parser import POSITION_CHANNELS, ROTATION_CHANNELS, ParsedBvh, parse_bvh_file
 from amd_core.errors import InvalidInputError
-from amd_core.rotations import qmul, qrot
+from amd_core.rotations import qfix, qmul, qrot
 
 Units = Literal["auto", "m", "cm", "mm"]
 METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -175,20 +175,7 @@ def _local_rotations(parsed: ParsedBvh) -> np.ndarray:
             axis=-1,
         )
         quats = elementary if quats is None else qmul(quats, elementary)
-    return sign_continuous(quats)
-
-
-def sign_continuous(quats: np.ndarray) -> np.ndarray:
-    """Flip q to -q where needed so consecutive frames (axis 0) lie in the same hemisphere.
-
-    q and -q are the same rotation; interpolation and finite differences need the nearer one.
-    """
-    if len(quats) < 2:
-        return quats
-    dots = np.sum(quats[1:] * quats[:-1], axis=-1)
-    flips = np.cumsum(dots < 0, axis=0) % 2
-    signs = np.concatenate([np.ones_like(flips[:1]), 1 - 2 * flips])
-    return quats * signs[..., None]
+    return qfix(quats)
 
 
 def forward_kinematics(

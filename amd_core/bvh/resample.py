@@ -1,0 +1,40 @@
+"""Resample a skeletal motion in time: slerp for joint rotations, linear for the root position."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from amd_core.errors import InvalidInputError
+
+
+def resampled_times(frames: int, source_fps: float, target_fps: float) -> np.ndarray:
+    """Times (seconds) of the output frames: k / target_fps up to the clip's last frame, never past it."""
+    if not (source_fps > 0 and target_fps > 0):
+        raise InvalidInputError(f"frame rates must be positive, got {source_fps} and {target_fps}")
+    duration = (frames - 1) / source_fps
+    count = int(np.floor(duration * target_fps + 1e-6)) + 1  # 1e-6: 9.95 s at 20 fps is exact
+    return np.minimum(np.arange(count) / target_fps, duration)
+
+
+def resample_motion(
+    local_rotations: np.ndarray, root_positions: np.ndarray, source_fps: float, target_fps: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(F, J, 4) w,x,y,z rotations and (F, 3) root positions -> the same at `target_fps`.
+
+    Slerp follows the shortest arc between neighbouring frames, so a joint turning at speed is
+    interpolated along its path instead of cutting through the middle as a linear blend would.
+    """
+    frames, joints = local_rotations.shape[:2]
+    if frames == 0:
+        raise InvalidInputError("cannot resample a motion with no frames")
+    if source_fps == target_fps or frames == 1:
+        return local_rotations.copy(), root_positions.copy()
+    source_times = np.arange(frames) / source_fps
+    times = resampled_times(frames, source_fps, target_fps)
+    rotations = np.empty((len(times), joints, 4))
+    for joint in range(joints):
+        slerp = Slerp(source_times, Rotation.from_quat(local_rotations[:, joint], scalar_first=True))
+        rotations[:, joint] = slerp(times).as_quat(scalar_first=True)
+    positions = np.stack([np.interp(times, source_times, root_positions[:, k]) for k in range(3)], -1)
+    return rotations, positions
