@@ -1,0 +1,126 @@
+"""`amd generate`: a timeline of prompts -> one motion file, for scripted and batch use.
+
+    amd generate "a person walks forward" "a person waves" --out take.bvh
+    amd generate "p1" "p2" --frames 80 auto --seed 3 --steps 50 --mode fill --out take.npy
+
+Outputs by suffix:
+  .bvh      SMPL-22 BVH (amd_core.bvh.write_bvh), centimetres, 20 fps unless --fps
+  .npy      the stitched joints (N, 22, 3) in metres, Y up, 20 fps (as MDM and T2M-GPT
+            write them; `amd convert` reads it), plus the 263-d features (N, 263),
+            denormalised, in FILE_features.npy beside it
+  .amdproj  a project with one segment per prompt, each holding its motion as a take
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from amd_core.errors import InvalidInputError
+
+OUTPUT_SUFFIXES = (".bvh", ".npy", ".amdproj")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from amd_core.generation.baselines import MODES
+
+    parser = subparsers.add_parser(
+        "generate",
+        help="generate motion for a timeline of prompts",
+        description="Generate one continuous motion from prompts, segment by segment, with the AMD model.",
+    )
+    parser.add_argument("prompts", nargs="+", help="one prompt per segment, in order")
+    parser.add_argument("--out", required=True, type=Path, help="output file: .bvh, .npy or .amdproj")
+    parser.add_argument("--frames", nargs="+", default=["auto"], metavar="N|auto",
+                        help="frames per segment (40..196 at 20 fps) or 'auto'; one value for all or one per prompt")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first segment; segment i uses seed+i")
+    parser.add_argument("--steps", type=int, default=50, help="sampling steps per segment (default 50)")
+    parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
+    parser.add_argument("--sampler", choices=("amd", "ddim"), default="amd", help="sampler (default: the paper's)")
+    parser.add_argument("--model", default="default", help="checkpoint name or folder (default: the embedded one)")
+    parser.add_argument("--mode", choices=MODES, default="amd", help="AMD or one of the paper's compound baselines")
+    parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast while sampling")
+    parser.add_argument("--fps", type=int, default=20, help="BVH frame rate (20, 30 or 60)")
+    parser.add_argument("--units", choices=("cm", "m", "mm"), default="cm", help="BVH units (default cm)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(func=run)
+
+
+def parse_frames(values: list[str], count: int) -> list[int | None]:
+    """`--frames` as one entry per prompt: a number, or None for 'auto'."""
+    if len(values) not in (1, count):
+        raise InvalidInputError(
+            f"--frames takes one value for all prompts or one per prompt ({count}), got {len(values)}")
+    parsed: list[int | None] = []
+    for value in values:
+        if value.lower() == "auto":
+            parsed.append(None)
+            continue
+        try:
+            parsed.append(int(value))
+        except ValueError:
+            raise InvalidInputError(f"--frames: {value!r} is neither a whole number nor 'auto'") from None
+    return parsed * count if len(parsed) == 1 else parsed
+
+
+def _write(path: Path, results, stitched, checkpoint, args) -> None:
+    suffix = path.suffix.lower()
+    if suffix == ".bvh":
+        from amd_core.bvh.writer import write_bvh
+
+        write_bvh(path, stitched.joints, fps=args.fps, units=args.units)
+    elif suffix == ".npy":
+        np.save(path, stitched.joints.astype(np.float32))
+        np.save(path.with_name(path.stem + "_features.npy"), stitched.features.astype(np.float32))
+    else:
+        from amd_core.project import save_project
+        from amd_core.timeline import Segment, SegmentState, Settings, Status, Take, Timeline
+
+        segments = [
+            Segment(prompt=r.prompt, frames=frames, seed=r.seed,
+                    predicted_frames=r.duration.frames if r.duration is not None else None,
+                    status=Status(SegmentState.DONE), takes=(Take(r.features, r.seed, r.prompt),), active_take=0)
+            for r, frames in zip(results, parse_frames(args.frames, len(results)))
+        ]
+        settings = Settings(model=args.model, model_hash=checkpoint.content_hash)
+        save_project(path, Timeline(segments, settings))
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+    from tqdm import tqdm
+
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.generation.baselines import generate_compound
+    from amd_core.generation.generator import Generator
+    from amd_core.generation.requests import SegmentRequest, SegmentResult
+    from amd_core.generation.stitching import stitch
+
+    if args.out.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise InvalidInputError(
+            f"--out {args.out}: the file must end in {', '.join(OUTPUT_SUFFIXES)} to say what to write")
+    if not args.out.parent.is_dir():
+        raise InvalidInputError(f"--out {args.out}: the folder {args.out.parent} does not exist")
+    frames = parse_frames(args.frames, len(args.prompts))
+    requests = [SegmentRequest(p, f, args.seed + i) for i, (p, f) in enumerate(zip(args.prompts, frames))]
+
+    checkpoint = load_checkpoint(args.model)
+    generator = Generator.from_checkpoint(
+        checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
+        dtype=torch.bfloat16 if args.bf16 else None)
+    results = []
+    bar = tqdm(total=len(requests) * args.steps, desc="amd generate", unit="step", disable=args.no_progress)
+    with bar:
+        for item in generate_compound(generator, requests, args.mode):
+            if isinstance(item, SegmentResult):
+                results.append(item)
+            else:
+                bar.update(1)
+                bar.set_postfix(segment=item.segment_index + 1)
+    stitched = stitch(results)
+    _write(args.out, results, stitched, checkpoint, args)
+    print(f"wrote {args.out}: {len(results)} segment(s), {stitched.frames} frames "
+          f"({stitched.frames / 20:.1f} s) with {checkpoint.name}")
+    return 0
