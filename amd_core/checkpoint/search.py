@@ -2,8 +2,8 @@
 
 Search order: the repository's `assets/models/<name>/` (the embedded default ships there),
 then the user's model folder: `$AMD_STUDIO_MODELS` when set, else
-`platformdirs.user_data_dir("amd-studio")/models`. A name that is a path to a checkpoint
-folder is used as it is.
+`platformdirs.user_data_dir("amd-studio")/models`. A path to a checkpoint folder (a `Path`,
+or text with a separator such as `./mine`) is used as it is.
 """
 
 from __future__ import annotations
@@ -60,7 +60,9 @@ def find_checkpoint(name_or_path: str | Path) -> Path:
     """The folder of the checkpoint called `name_or_path`, or that path itself."""
     text = str(name_or_path)
     as_path = Path(text).expanduser()
-    if isinstance(name_or_path, Path) or os.sep in text or "/" in text or as_path.is_dir():
+    # A path (a Path, or text with a separator: "./mine") is taken as it is; a bare name is
+    # only looked up in the search folders, so a folder in the working directory never shadows one.
+    if isinstance(name_or_path, Path) or os.sep in text or "/" in text:
         if (as_path / CONFIG_FILE).is_file():
             return as_path
         raise CheckpointError(
@@ -78,4 +80,4 @@ def find_checkpoint(name_or_path: str | Path) -> Path:
         f"no checkpoint named {text!r}. Searched: {'; '.join(searched)}. "
         f"Available: {', '.join(available) if available else 'none'}. Put a checkpoint folder "
         f"(config.json + model.safetensors) in one of those places, set {MODELS_ENV} to the "
-        "folder that holds it, or give its path")
+        "folder that holds it, or give its path (e.g. ./my-model)")

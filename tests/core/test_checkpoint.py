@@ -271,3 +271,11 @@ def test_a_path_that_is_no_checkpoint_is_refused(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(CheckpointError, match="not a checkpoint folder"):
         find_checkpoint(tmp_path / "empty")
+
+
+def test_relative_paths_load_and_bare_names_search_only_the_model_folders(tmp_path, monkeypatch):
+    save_tiny(tmp_path / "here")
+    monkeypatch.chdir(tmp_path)
+    assert find_checkpoint("./here") == Path("./here")
+    with pytest.raises(CheckpointError, match=r"no checkpoint named 'here'.*\./my-model"):
+        find_checkpoint("here")
