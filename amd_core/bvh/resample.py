@@ -38,3 +38,16 @@ def resample_motion(
         rotations[:, joint] = slerp(times).as_quat(scalar_first=True)
     positions = np.stack([np.interp(times, source_times, root_positions[:, k]) for k in range(3)], -1)
     return rotations, positions
+
+
+def resample_positions(positions: np.ndarray, source_fps: float, target_fps: float) -> np.ndarray:
+    """Joint positions (F, J, 3) -> the same at `target_fps`, linearly interpolated in time."""
+    frames = positions.shape[0]
+    if frames == 0:
+        raise InvalidInputError("cannot resample a motion with no frames")
+    source_times = np.arange(frames) / source_fps
+    times = resampled_times(frames, source_fps, target_fps)
+    flat = positions.reshape(frames, -1)
+    return np.stack([np.interp(times, source_times, flat[:, k]) for k in range(flat.shape[1])], -1).reshape(
+        (len(times),) + positions.shape[1:]
+    )

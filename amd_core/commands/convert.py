@@ -1,0 +1,71 @@
+"""`amd convert IN OUT`: HumanML3D .npy motions <-> BVH files.
+
+    amd convert results/sample00.npy take.bvh --fps 30
+    amd convert take.bvh take_joints.npy
+    amd convert clip.bvh clip_features.npy --to features
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from amd_core.bvh.writer import EULER_ORDERS
+
+DESCRIPTION = """\
+Convert between HumanML3D-format .npy motions and BVH files.
+
+.npy inputs hold joints (frames, 22, 3) in metres, Y up, 20 fps, or 263-d features
+(frames, 263) as MDM, MoMask and T2M-GPT write them; a leading batch axis of 1 is fine,
+and MDM's results.npy works too (pick a sample with --sample). Features must be
+DENORMALISED (the new_joint_vecs values, not the model's normalised output); pass
+--stats DIR with the dataset's Mean.npy and Std.npy to denormalise them here.
+
+.bvh outputs: SMPL-22 hierarchy on HumanML3D's target skeleton, Y up, rotations solved
+from the joint positions. .bvh inputs: files with SMPL-22 joint names (as this command
+writes) or Bandai-Namco clips; they become 20 fps joints or features (--to features).
+"""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "convert",
+        help="HumanML3D .npy (joints or features) <-> .bvh",
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("input", type=Path, metavar="IN", help="a .npy motion or a .bvh file")
+    parser.add_argument("output", type=Path, metavar="OUT", help="the .bvh or .npy to write")
+    parser.add_argument("--fps", type=int, choices=(20, 30, 60), default=None,
+                        help="BVH output frame rate, resampled with slerp (default 20)")
+    parser.add_argument("--units", choices=("cm", "m", "mm"), default=None,
+                        help="BVH units: of the output (default cm) or of the input (default: guessed)")
+    parser.add_argument("--euler", choices=EULER_ORDERS, default="ZXY", type=str.upper,
+                        help="rotation channel order of the BVH output (default ZXY)")
+    parser.add_argument("--to", choices=("joints", "features"), default=None,
+                        help=".npy output: joints (frames, 22, 3) or denormalised 263-d features "
+                        "(frames-1, 263) (default joints)")
+    parser.add_argument("--sample", type=int, default=0, help="which sample of an MDM results.npy (default 0)")
+    parser.add_argument("--stats", type=Path, default=None, metavar="DIR",
+                        help="folder with Mean.npy and Std.npy: denormalise normalised feature inputs")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from amd_core.convert import convert
+
+    result = convert(
+        args.input,
+        args.output,
+        fps=args.fps,
+        units=args.units or "auto",
+        euler_order=args.euler,
+        to=args.to,
+        sample=args.sample,
+        stats=args.stats,
+    )
+    print(
+        f"{args.input} ({result.source_kind}, {result.frames_in} frames) -> "
+        f"{result.output} ({result.frames_out} frames at {result.fps_out:g} fps)"
+    )
+    return 0
