@@ -74,6 +74,8 @@ class MainWindow(QMainWindow):
         self._bind_timeline()
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()
+        # keys go to the timeline first (Space plays), not to the inspector's text box
+        self.timeline_view.setFocus()
 
     # ----- layout
     def _build_docks(self) -> None:
@@ -202,7 +204,7 @@ class MainWindow(QMainWindow):
         self._action(generate, "generate_from", lambda: self._with_selected(self.generation.generate_from))
         self._action(generate, "regenerate", lambda: self._with_selected(self.generation.regenerate))
         self._action(generate, "refresh_stale", self.generation.refresh_stale)
-        self._action(generate, "cancel", self.generation.cancel)
+        self._action(generate, "cancel", self.generation.cancel).setEnabled(False)
 
         play = bar.addMenu("&Playback")
         self._action(play, "play_pause", self.playback.toggle)
@@ -259,7 +261,7 @@ class MainWindow(QMainWindow):
         self.generation.error.connect(lambda text: self.report_error("Generation", text))
         self.generation.model_ready.connect(self._on_model_ready)
         self.viewport.gl_failed.connect(lambda text: self.statusBar().showMessage(text))
-        self.undo_stack.cleanChanged.connect(lambda _: self.files.update_title())
+        self.undo_stack.cleanChanged.connect(self._on_clean_changed)
         self._motion_timer = QTimer(self)
         self._motion_timer.setSingleShot(True)
         self._motion_timer.setInterval(0)
@@ -334,6 +336,9 @@ class MainWindow(QMainWindow):
         else:
             self.longest_stall = self.stall_meter.stop()
             self.stall_label.setText(f"longest GUI stall while generating: {1000 * self.longest_stall:.0f} ms")
+
+    def _on_clean_changed(self, _clean: bool) -> None:
+        self.files.update_title()
 
     def _on_model_ready(self, loaded: LoadedModel) -> None:
         self.model_label.setText(f"Model: {loaded.description}")

@@ -241,10 +241,13 @@ class TimelineView(QWidget):
         self.setFocus()
 
     def eventFilter(self, watched, event) -> bool:
-        if watched is self._prompt_edit and event.type() == event.Type.KeyPress:
-            if event.key() == Qt.Key.Key_Escape:
-                self.close_prompt_editor(commit=False)
+        keys = (event.Type.KeyPress, event.Type.ShortcutOverride)
+        if watched is self._prompt_edit and event.type() in keys and event.key() == Qt.Key.Key_Escape:
+            if event.type() == event.Type.ShortcutOverride:
+                event.accept()  # Escape belongs to the editor, not to "Cancel generation"
                 return True
+            self.close_prompt_editor(commit=False)
+            return True
         return super().eventFilter(watched, event)
 
     # ----- painting
