@@ -1,0 +1,46 @@
+"""`amd data build`: make a HumanML3D-format training folder from real motion capture."""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import os
+import time
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("data", help="build datasets in the HumanML3D format")
+    actions = parser.add_subparsers(dest="data_command", metavar="ACTION", required=True)
+    build = actions.add_parser(
+        "build",
+        help="convert Bandai-Namco BVH or DeepMimic clips into a HumanML3D-format folder",
+        description="Convert motion capture into a HumanML3D-format folder: features, joints, captions, "
+        "seeded splits, Mean/Std of the training split and a pairs file of consecutive segments.",
+    )
+    build.add_argument("--source", required=True, choices=("bandai", "deepmimic"), help="kind of source data")
+    build.add_argument("src", type=Path, help="the source folder (for bandai: the folder holding "
+                       "Bandai-Namco-Research-Motiondataset-1 and -2, or one of them)")
+    build.add_argument("--out", required=True, type=Path, help="folder to write (created if missing)")
+    build.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+    build.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="processes converting clips")
+    build.add_argument("--include", action="append", metavar="PATTERN",
+                       help="only clips whose name matches this shell pattern (repeatable)")
+    build.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
+    build.add_argument("--no-progress", action="store_true", help="no progress bar")
+    build.set_defaults(func=run_build)
+
+
+def run_build(args: argparse.Namespace) -> int:
+    from amd_core.data.build import build_dataset  # heavy imports only when the command runs
+
+    patterns = args.include or []
+    include = (lambda clip: any(fnmatch.fnmatch(clip.name, p) for p in patterns)) if patterns else None
+    started = time.perf_counter()
+    summary = build_dataset(
+        args.source, args.src, args.out, args.seed, workers=args.workers, include=include,
+        overwrite=args.overwrite, progress=not args.no_progress,
+    )
+    print(summary.table())
+    print(f"written to {args.out} in {time.perf_counter() - started:.1f} s")
+    return 0

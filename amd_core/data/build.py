@@ -1,0 +1,326 @@
+"""Build a HumanML3D-format folder from real motion capture (`amd data build`).
+
+The folder it writes:
+
+    new_joint_vecs/NAME.npy   (F-1, 263) float32 features, 20 fps
+    new_joints/NAME.npy       (F-1, 22, 3) float32 joints the features decode to (HumanML3D's
+                              convention: its reference clip has 170 rows of each)
+    texts/NAME.txt            caption#word/POS ...#start#end lines (0.0#0.0 = the whole clip)
+    train.txt val.txt test.txt all.txt   clip names, one a line
+    Mean.npy Std.npy          statistics of the training split (HumanML3D's way)
+    pairs.jsonl               consecutive segments for the autoregressive model (see pairs.py)
+    dataset.json              id, licence, attribution, settings and the summary
+
+NAME is a source clip, or ``FIRST__SECOND`` for a motion joined from two clips of one split
+(see transitions.py); joined motions appear in pairs.jsonl only, never in the split lists, so
+single-segment training sees each real clip once and the statistics are those of real clips.
+
+Every random choice (captions, splits, windows, transition partners) is drawn from a generator
+seeded by the build seed and the clip's name, and clips are converted in a pool whose results
+are taken in order, so the same source and seed give byte-identical folders.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import shutil
+import zlib
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from amd_core.data import bandai
+from amd_core.data.captions import captions_for_clip, clip_seed
+from amd_core.data.clips import TARGET_FPS, SourceClip
+from amd_core.data.pairs import Pair, Segment, write_pairs
+from amd_core.data.pos_tags import token_string
+from amd_core.data.splits import SPLIT_NAMES, split_clips
+from amd_core.data.statistics import mean_and_std
+from amd_core.data.transitions import BLEND_FRAMES, join
+from amd_core.data.windows import MAX_FRAMES, MIN_FRAMES, REPETITIVE_CONTENTS, window_chain
+from amd_core.errors import InvalidInputError
+from amd_core.features import canonical_joints_to_features, canonicalize_joints, features_to_joints
+
+BUILDER_VERSION = 1
+OUTPUT_NAMES = (
+    "new_joint_vecs", "new_joints", "texts", "train.txt", "val.txt", "test.txt", "all.txt",
+    "Mean.npy", "Std.npy", "pairs.jsonl", "dataset.json",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SourceKind:
+    """How to find and read the clips of one kind of source."""
+
+    find: Callable[[Path], tuple[list[SourceClip], list[Path]]]
+    load: Callable[[SourceClip], np.ndarray]  # SMPL-22 joints (F, 22, 3) at 20 fps, metres, Y up
+    licence: str
+    attribution: str
+
+
+SOURCES: dict[str, SourceKind] = {
+    "bandai": SourceKind(bandai.find_clips, bandai.load_joints, bandai.LICENCE, bandai.ATTRIBUTION),
+}
+
+
+@dataclass(frozen=True)
+class ConvertedMotion:
+    """A motion through the HumanML3D pipeline."""
+
+    name: str
+    canonical: np.ndarray  # (F, 22, 3) float64: retargeted, floored, at the origin, facing +Z
+    features: np.ndarray  # (F-1, 263) float32
+    joints: np.ndarray  # (F-1, 22, 3) float32, decoded from the features
+
+    @property
+    def rows(self) -> int:
+        return int(self.features.shape[0])
+
+
+@dataclass
+class BuildSummary:
+    """What a build made; printed at the end and stored in dataset.json."""
+
+    source: str
+    seed: int
+    clips: int = 0
+    frames: int = 0
+    captions: int = 0
+    window_pairs: int = 0
+    transition_pairs: int = 0
+    transitions: int = 0
+    short_clips: int = 0
+    splits: dict[str, int] = field(default_factory=dict)
+    pairs_per_split: dict[str, int] = field(default_factory=dict)
+    contents: dict[str, int] = field(default_factory=dict)
+    styles: dict[str, int] = field(default_factory=dict)
+    skipped: list[str] = field(default_factory=list)
+
+    @property
+    def hours(self) -> float:
+        return self.frames / TARGET_FPS / 3600.0
+
+    def to_json(self) -> dict:
+        return {
+            "clips": self.clips, "frames": self.frames, "hours": round(self.hours, 4),
+            "captions": self.captions, "pairs": {"window": self.window_pairs, "transition": self.transition_pairs},
+            "joined_motions": self.transitions, "clips_under_min_frames": self.short_clips,
+            "splits": self.splits, "pairs_per_split": self.pairs_per_split,
+            "contents": self.contents, "styles": self.styles, "skipped": self.skipped,
+        }  # fmt: skip
+
+    def table(self) -> str:
+        lines = [
+            f"source {self.source}, seed {self.seed}",
+            f"clips        {self.clips} ({self.hours:.2f} h at 20 fps; {self.short_clips} under {MIN_FRAMES} frames)",
+            f"captions     {self.captions}",
+            f"pairs        {self.window_pairs + self.transition_pairs} ({self.window_pairs} windows of one clip, "
+            f"{self.transition_pairs} transitions between clips)",
+            "splits       " + ", ".join(f"{s} {self.splits.get(s, 0)} clips / {self.pairs_per_split.get(s, 0)} pairs" for s in SPLIT_NAMES),
+            "contents     " + ", ".join(f"{k} {v}" for k, v in self.contents.items()),
+            "styles       " + ", ".join(f"{k} {v}" for k, v in self.styles.items()),
+        ]
+        if self.skipped:
+            lines.append(f"skipped      {len(self.skipped)}: " + ", ".join(self.skipped))
+        return "\n".join(lines)
+
+
+def convert(name: str, joints: np.ndarray) -> ConvertedMotion:
+    """Joints (F, 22, 3) at 20 fps through the full HumanML3D pipeline."""
+    canonical = canonicalize_joints(joints)
+    features = canonical_joints_to_features(canonical)
+    decoded = features_to_joints(features).astype(np.float32)
+    return ConvertedMotion(name, canonical, features, decoded)
+
+
+def _convert_clip(job: tuple[str, SourceClip]) -> ConvertedMotion:
+    kind, clip = job
+    return convert(clip.name, SOURCES[kind].load(clip))
+
+
+def _convert_joined(job: tuple[str, np.ndarray]) -> ConvertedMotion:
+    name, joints = job
+    return convert(name, joints)
+
+
+def _rng(seed: int, purpose: str, name: str) -> np.random.Generator:
+    return np.random.default_rng([seed, zlib.crc32(purpose.encode()), zlib.crc32(name.encode("utf-8"))])
+
+
+def _prepare_output(out: Path, overwrite: bool) -> None:
+    present = [name for name in OUTPUT_NAMES if (out / name).exists()]
+    if present and not overwrite:
+        raise InvalidInputError(
+            f"{out} already holds a dataset ({', '.join(present[:4])}...); choose another --out or pass --overwrite"
+        )
+    for name in present:
+        target = out / name
+        shutil.rmtree(target) if target.is_dir() else target.unlink()
+    for folder in ("new_joint_vecs", "new_joints", "texts"):
+        (out / folder).mkdir(parents=True, exist_ok=True)
+
+
+def _format_seconds(frames: int) -> str:
+    return repr(round(frames / TARGET_FPS, 2))
+
+
+def _write_motion(out: Path, motion: ConvertedMotion) -> None:
+    np.save(out / "new_joint_vecs" / f"{motion.name}.npy", motion.features)
+    np.save(out / "new_joints" / f"{motion.name}.npy", motion.joints)
+
+
+def _write_texts(out: Path, name: str, spans: Sequence[tuple[Sequence[str], int, int]]) -> int:
+    """texts/NAME.txt: a line per caption; spans (captions, start row, end row), (.., 0, 0) = whole."""
+    lines = []
+    for captions, start, end in spans:
+        for caption in captions:
+            lines.append(f"{caption}#{token_string(caption)}#{_format_seconds(start)}#{_format_seconds(end)}")
+    (out / "texts" / f"{name}.txt").write_text("".join(line + "\n" for line in lines), encoding="utf-8")
+    return len(lines)
+
+
+def _map(function, jobs: list, pool, description: str, progress: bool):
+    """Results of `function` over `jobs`, in job order (so output never depends on timing)."""
+    bar = tqdm(total=len(jobs), desc=description, unit="motion", disable=not progress, dynamic_ncols=True)
+    results = map(function, jobs) if pool is None else pool.imap(function, jobs, chunksize=4)
+    for result in results:
+        yield result
+        bar.update()
+    bar.close()
+
+
+def _window_pairs(clip: SourceClip, motion: ConvertedMotion, captions: list[str], split: str, seed: int) -> list[Pair]:
+    if clip.content not in REPETITIVE_CONTENTS or motion.rows < 2 * MIN_FRAMES:
+        return []
+    chain = window_chain(motion.rows, _rng(seed, "windows", clip.name))
+    segments = [Segment(clip.name, start, end, tuple(captions)) for start, end in chain]
+    return [Pair("window", split, a, b) for a, b in zip(segments[:-1], segments[1:])]
+
+
+def _transition_plan(
+    clips: dict[str, SourceClip], motions: dict[str, ConvertedMotion], splits: dict[str, list[str]], seed: int, blend: int
+) -> list[tuple[str, str, str]]:
+    """(split, first, second): each clip long enough leads into a clip of another content, same split."""
+    plan = []
+    for split in SPLIT_NAMES:
+        # The cut keeps MIN_FRAMES rows on each side (and a frame after it for the velocity).
+        leads = [n for n in splits[split] if len(motions[n].canonical) >= MIN_FRAMES + 2]
+        follows = [n for n in splits[split] if len(motions[n].canonical) >= MIN_FRAMES + 1]
+        for first in leads:
+            partners = [n for n in follows if clips[n].content != clips[first].content]
+            if partners:
+                second = partners[int(_rng(seed, "partner", first).integers(len(partners)))]
+                plan.append((split, first, second))
+    return plan
+
+
+def _joined_joints(first: ConvertedMotion, second: ConvertedMotion, blend: int) -> tuple[np.ndarray, int]:
+    """Joints of `first` running into `second`, trimmed to at most 196 rows per segment, and the seam row."""
+    transition = join(first.canonical, second.canonical, blend, before=MIN_FRAMES, after=MIN_FRAMES)
+    rows = len(transition.joints) - 1
+    start = max(0, transition.seam - MAX_FRAMES)
+    end = min(rows, transition.seam + MAX_FRAMES)
+    return transition.joints[start:end + 1], transition.seam - start
+
+
+def build_dataset(
+    source: str,
+    source_path: Path,
+    out: Path,
+    seed: int = 0,
+    *,
+    workers: int = 2,
+    include: Callable[[SourceClip], bool] | None = None,
+    overwrite: bool = False,
+    progress: bool = True,
+    blend: int = BLEND_FRAMES,
+) -> BuildSummary:
+    """Convert every clip of `source_path` into the HumanML3D-format folder `out` (module docstring)."""
+    if source not in SOURCES:
+        raise InvalidInputError(f"unknown source {source!r}; choose one of {', '.join(SOURCES)}")
+    kind = SOURCES[source]
+    clips_found, orphans = kind.find(Path(source_path))
+    chosen = [clip for clip in clips_found if include is None or include(clip)]
+    if not chosen:
+        raise InvalidInputError(f"no {source} clips found in {source_path}" + (" matching the selection" if clips_found else ""))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _prepare_output(out, overwrite)
+    # spawn, not fork: the parent may hold torch or BLAS threads that a fork would copy mid-state.
+    pool = multiprocessing.get_context("spawn").Pool(workers) if workers > 1 else None
+    try:
+        return _build(source, kind, chosen, orphans, out, seed, pool, progress, blend)
+    finally:
+        if pool is not None:
+            pool.terminate()
+
+
+def _build(
+    source: str, kind: SourceKind, chosen: list[SourceClip], orphans: list[Path], out: Path, seed: int,
+    pool, progress: bool, blend: int,
+) -> BuildSummary:
+    summary = BuildSummary(source=source, seed=seed, skipped=sorted(p.name for p in orphans))
+    clips = {clip.name: clip for clip in chosen}
+    motions: dict[str, ConvertedMotion] = {}
+    captions: dict[str, list[str]] = {}
+    for motion in _map(_convert_clip, [(source, clip) for clip in chosen], pool, "clips", progress):
+        clip = clips[motion.name]
+        motions[motion.name] = motion
+        _write_motion(out, motion)
+        captions[clip.name] = captions_for_clip(clip.content, clip.style, clip_seed(seed, clip.name))
+        summary.captions += _write_texts(out, clip.name, [(captions[clip.name], 0, 0)])
+        summary.frames += motion.rows
+        summary.short_clips += motion.rows < MIN_FRAMES
+
+    splits = split_clips(((c.name, c.content) for c in chosen), seed)
+    for split in SPLIT_NAMES:
+        (out / f"{split}.txt").write_text("".join(f"{name}\n" for name in splits[split]), encoding="utf-8")
+    (out / "all.txt").write_text("".join(f"{name}\n" for name in sorted(clips)), encoding="utf-8")
+    mean, std = mean_and_std([motions[name].features for name in splits["train"]])
+    np.save(out / "Mean.npy", mean)
+    np.save(out / "Std.npy", std)
+
+    pairs: list[Pair] = []
+    for split in SPLIT_NAMES:
+        for name in splits[split]:
+            pairs += _window_pairs(clips[name], motions[name], captions[name], split, seed)
+    plan = _transition_plan(clips, motions, splits, seed, blend)
+    seams: dict[str, tuple[str, str, str, int]] = {}
+    jobs = []
+    for split, first, second in plan:
+        joined, seam = _joined_joints(motions[first], motions[second], blend)
+        name = f"{first}__{second}"
+        seams[name] = (split, first, second, seam)
+        jobs.append((name, joined))
+    for motion in _map(_convert_joined, jobs, pool, "transitions", progress):
+        split, first, second, seam = seams[motion.name]
+        _write_motion(out, motion)
+        _write_texts(out, motion.name, [(captions[first], 0, seam), (captions[second], seam, motion.rows)])
+        pairs.append(
+            Pair("transition", split, Segment(motion.name, 0, seam, tuple(captions[first])),
+                 Segment(motion.name, seam, motion.rows, tuple(captions[second])))
+        )
+    write_pairs(out / "pairs.jsonl", pairs)
+
+    summary.clips = len(chosen)
+    summary.transitions = len(jobs)
+    summary.window_pairs = sum(p.kind == "window" for p in pairs)
+    summary.transition_pairs = sum(p.kind == "transition" for p in pairs)
+    summary.splits = {split: len(splits[split]) for split in SPLIT_NAMES}
+    summary.pairs_per_split = {split: sum(p.split == split for p in pairs) for split in SPLIT_NAMES}
+    summary.contents = dict(sorted(Counter(c.content for c in chosen).items()))
+    summary.styles = dict(sorted(Counter(c.style for c in chosen).items()))
+    info = {
+        "id": f"{source}-hml3d-seed{seed}-v{BUILDER_VERSION}",
+        "source": source, "seed": seed, "builder_version": BUILDER_VERSION,
+        "license": kind.licence, "attribution": kind.attribution,
+        "fps": TARGET_FPS, "min_frames": MIN_FRAMES, "max_frames": MAX_FRAMES, "blend_frames": blend,
+        "summary": summary.to_json(),
+    }  # fmt: skip
+    (out / "dataset.json").write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    return summary

@@ -1,0 +1,216 @@
+"""Natural-language captions for labelled motion capture (content label x style label).
+
+Bandai-Namco clips carry two labels: what the actor does (content: walk, bow, wave-left-hand,
+...) and how (style: happy, elderly, chimpira, ...). A model trained on the label strings
+would learn tags, not language, so each clip gets several sentences combined from phrasings
+of its content (at least five verb phrases each) and of its style (a few adverbials that
+follow the verb phrase and a few adjectives that describe the subject), in three templates:
+
+    {subject} {content} {style adverbial}      "someone strolls ahead with a cheerful bounce"
+    {a/an} {style adjective} {noun} {content}  "a cheerful person walks forward"
+    {subject} {content}                        "a person walks forward" (style left unsaid)
+
+Content phrasings describe what the motion shows after the HumanML3D pipeline has turned the
+clip to face +Z at its start: Bandai's "walk-left" clips are already heading left when they
+begin, so they read as walking forward bearing left. Hands and feet were checked on the data:
+"bye" and "guide" use the right hand, "respond" raises the left hand, "kick" kicks with the
+right leg, "slash" swings with both hands.
+
+Which sentences a clip gets depends only on the seed and the clip's name, never on the order
+in which clips are processed, so a build is reproducible.
+"""
+
+from __future__ import annotations
+
+import itertools
+import zlib
+
+import numpy as np
+
+from amd_core.errors import InvalidInputError
+
+SUBJECTS = ("a person", "someone", "the person", "a figure", "somebody")
+SUBJECT_NOUNS = ("person", "figure", "character")
+
+# Third-person verb phrases, one tuple per content label (labels without their "dataset-N_" prefix).
+CONTENT_PHRASES: dict[str, tuple[str, ...]] = {
+    "walk": (
+        "walks forward", "strolls ahead", "walks straight ahead", "takes a walk forward",
+        "steps forward at a walking pace", "walks in a straight line", "paces forward",
+    ),
+    "run": (
+        "runs forward", "jogs ahead", "runs straight ahead", "breaks into a run",
+        "runs forward at a steady pace", "jogs forward in a straight line",
+    ),
+    "dash": (
+        "dashes forward", "sprints ahead", "bursts into a sprint", "rushes forward at full speed",
+        "races forward", "makes a quick dash forward",
+    ),
+    "walk-back": (
+        "walks backward", "steps backward", "takes steps backwards", "backs away step by step",
+        "retreats by walking backward", "moves backward on foot",
+    ),
+    "walk-left": (
+        "walks to the left", "walks forward bearing left", "heads off to the left",
+        "walks diagonally to the left", "strolls toward the left", "steps forward and to the left",
+    ),
+    "walk-right": (
+        "walks to the right", "walks forward bearing right", "heads off to the right",
+        "walks diagonally to the right", "strolls toward the right", "steps forward and to the right",
+    ),
+    "walk-turn-left": (
+        "walks and turns left", "walks forward then turns to the left", "makes a left turn while walking",
+        "walks in a curve to the left", "turns left while walking", "walks ahead and veers around to the left",
+    ),
+    "walk-turn-right": (
+        "walks and turns right", "walks forward then turns to the right", "makes a right turn while walking",
+        "walks in a curve to the right", "turns right while walking", "walks ahead and veers around to the right",
+    ),
+    "bow": (
+        "bows", "takes a bow", "bends forward at the waist in a bow", "gives a polite bow",
+        "bows and straightens up again", "bows the head and upper body",
+    ),
+    "bye": (
+        "waves goodbye with the right hand", "waves the right hand to say goodbye", "says bye with a wave of the right hand",
+        "raises the right hand and waves farewell", "waves goodbye", "gives a goodbye wave with one hand",
+    ),
+    "byebye": (
+        "waves goodbye with both hands", "waves both hands to say goodbye", "waves farewell with both arms",
+        "raises both hands and waves bye", "gives a big goodbye wave with both hands", "waves both arms in farewell",
+    ),
+    "guide": (
+        "shows the way with the right hand", "gestures with the right arm to guide someone",
+        "points the way with an open right hand", "guides someone with a sweep of the right arm",
+        "directs someone with the right hand", "gestures to show someone where to go",
+    ),
+    "respond": (
+        "raises the left hand in reply", "responds by raising the left hand", "answers with a raised left hand",
+        "lifts the left hand to respond", "raises a hand to answer", "puts up the left hand in response",
+    ),
+    "call": (
+        "calls out to someone", "calls someone over", "beckons someone to come closer",
+        "gestures with both hands to call someone", "calls for someone with both hands", "signals someone to come here",
+    ),
+    "punch": (
+        "throws punches", "punches forward", "throws a combination of punches", "punches the air in front",
+        "strikes forward with the fists", "jabs and punches forward",
+    ),
+    "kick": (
+        "kicks with the right leg", "throws a kick with the right foot", "kicks forward with the right leg",
+        "swings the right leg in a kick", "performs a right kick", "kicks the air with the right foot",
+    ),
+    "slash": (
+        "slashes with a sword held in both hands", "swings a blade with both hands", "slashes through the air",
+        "cuts with a sword swung in both hands", "swings a sword", "slashes and swings a weapon",
+    ),
+    "dance-short": (
+        "dances", "performs a dance routine", "breaks into a dance", "dances to the music",
+        "moves to the rhythm in a dance", "dances with spins and steps",
+    ),
+    "dance-long": (
+        "dances", "performs a long dance routine", "breaks into a dance", "dances to the music",
+        "moves to the rhythm in a long dance", "dances with spins and steps",
+    ),
+    "wave-both-hands": (
+        "waves both hands", "waves with both arms", "raises both hands and waves", "waves both hands in the air",
+        "greets someone by waving both hands", "waves hello with both hands",
+    ),
+    "wave-left-hand": (
+        "waves the left hand", "waves with the left hand", "raises the left hand and waves",
+        "waves hello with the left hand", "greets someone with a wave of the left hand", "waves the left arm",
+    ),
+    "wave-right-hand": (
+        "waves the right hand", "waves with the right hand", "raises the right hand and waves",
+        "waves hello with the right hand", "greets someone with a wave of the right hand", "waves the right arm",
+    ),
+    "raise-up-both-hands": (
+        "raises both hands", "lifts both arms up", "puts both hands up", "raises both arms over the head",
+        "lifts both hands high", "throws both hands up in the air",
+    ),
+    "raise-up-left-hand": (
+        "raises the left hand", "lifts the left arm up", "puts the left hand up", "raises the left arm over the head",
+        "lifts the left hand high", "puts up the left hand",
+    ),
+    "raise-up-right-hand": (
+        "raises the right hand", "lifts the right arm up", "puts the right hand up", "raises the right arm over the head",
+        "lifts the right hand high", "puts up the right hand",
+    ),
+}
+
+# How the motion is performed: adverbials follow the verb phrase, adjectives describe the subject.
+_HAPPY = (("happily", "with a cheerful bounce", "in a joyful mood", "looking cheerful"), ("happy", "cheerful", "joyful"))
+_SAD = (("sadly", "in a gloomy mood", "looking dejected", "with a sorrowful air"), ("sad", "gloomy", "dejected"))
+_ANGRY = (("angrily", "in a furious mood", "looking irritated", "with an angry attitude"), ("angry", "furious", "irritated"))
+_PROUD = (("proudly", "with a haughty air", "looking confident and proud", "with dignity"), ("proud", "haughty", "dignified"))
+_TIMID = (("timidly", "without confidence", "hesitantly", "looking unsure"), ("timid", "hesitant", "insecure"))
+_MASCULINE = (("in a masculine manner", "in a manly way", "with a macho attitude"), ("masculine", "manly", "burly"))
+_FEMININE = (("in a feminine manner", "gracefully", "in a dainty way", "with feminine grace"), ("feminine", "graceful", "dainty"))
+_CHILDISH = (("like a child", "in a childish way", "playfully like a little kid"), ("childish", "childlike", "playful"))
+_YOUTHFUL = (("in a youthful way", "with youthful energy", "in a lively young manner"), ("youthful", "young", "sprightly"))
+_OLD = (("like an elderly person", "slowly like an old man", "in a frail elderly way", "with the stiffness of old age"), ("elderly", "old", "frail"))
+_TIRED = (("tiredly", "wearily", "looking tired", "with a drained slump"), ("tired", "weary", "sleepy"))
+_EXHAUSTED = (("wearily", "looking exhausted", "with exhaustion", "as if worn out"), ("exhausted", "worn", "drained"))
+_ACTIVE = (("energetically", "with lots of energy", "in a lively way", "vigorously"), ("energetic", "lively", "active"))
+_MUSICAL = (("theatrically", "like a musical performer", "with dramatic flair", "in a showy stage manner"), ("theatrical", "dramatic", "showy"))
+_GIANT = (("like a giant", "with heavy lumbering movements", "like a huge heavy giant", "with massive heavy steps"), ("giant", "hulking", "massive"))
+_CHIMPIRA = (("like a street thug", "with a cocky swagger", "like a tough punk", "in a brash menacing way"), ("cocky", "tough", "swaggering"))
+_NORMAL = (("in an ordinary way", "calmly", "in a relaxed way"), ("", "relaxed", "calm"))
+
+STYLE_PHRASES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "normal": _NORMAL, "happy": _HAPPY, "sad": _SAD, "angry": _ANGRY, "proud": _PROUD,
+    "not-confident": _TIMID, "masculinity": _MASCULINE, "masculine": _MASCULINE,
+    "feminine": _FEMININE, "childish": _CHILDISH, "youthful": _YOUTHFUL, "old": _OLD,
+    "elderly": _OLD, "tired": _TIRED, "exhausted": _EXHAUSTED, "active": _ACTIVE,
+    "musical": _MUSICAL, "giant": _GIANT, "chimpira": _CHIMPIRA,
+}
+
+CAPTIONS_PER_CLIP = 4
+
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
+
+
+def candidate_captions(content: str, style: str) -> list[str]:
+    """Every sentence the templates make for a (content, style) pair, in a fixed order."""
+    if content not in CONTENT_PHRASES:
+        raise InvalidInputError(
+            f"no caption phrasings for the content label {content!r}; known labels: "
+            f"{', '.join(sorted(CONTENT_PHRASES))}. Add its phrasings to amd_core/data/captions.py"
+        )
+    if style not in STYLE_PHRASES:
+        raise InvalidInputError(
+            f"no caption phrasings for the style label {style!r}; known labels: "
+            f"{', '.join(sorted(STYLE_PHRASES))}. Add its phrasings to amd_core/data/captions.py"
+        )
+    adverbials, adjectives = STYLE_PHRASES[style]
+    sentences: list[str] = []
+    for subject, phrase, adverbial in itertools.product(SUBJECTS, CONTENT_PHRASES[content], ("", *adverbials)):
+        sentences.append(f"{subject} {phrase} {adverbial}".strip())
+    for adjective, noun, phrase in itertools.product(adjectives, SUBJECT_NOUNS, CONTENT_PHRASES[content]):
+        described = f"{adjective} {noun}".strip()
+        sentences.append(f"{_article(described)} {described} {phrase}")
+    # The empty style adjective of "normal" repeats plain sentences: keep the first of each.
+    return list(dict.fromkeys(sentences))
+
+
+def clip_seed(seed: int, name: str) -> np.random.Generator:
+    """A generator that depends only on the build seed and the clip's name (not Python's salted hash)."""
+    return np.random.default_rng([seed, zlib.crc32(name.encode("utf-8"))])
+
+
+def captions_for_clip(content: str, style: str, rng: np.random.Generator, count: int = CAPTIONS_PER_CLIP) -> list[str]:
+    """``count`` different sentences for one clip, mixing templates: styled subject, styled verb, plain."""
+    candidates = candidate_captions(content, style)
+    adjectives = [a for a in STYLE_PHRASES[style][1] if a]
+    styled_subject = [c for c in candidates if any(c.startswith(f"{_article(a)} {a} ") for a in adjectives)]
+    others = [c for c in candidates if c not in set(styled_subject)]
+    chosen: list[str] = []
+    # At least one sentence describes the subject with the style when the style has such words,
+    # so neither template dominates what the text encoder sees for a style.
+    if styled_subject and count > 1:
+        chosen.append(styled_subject[int(rng.integers(len(styled_subject)))])
+    remaining = [c for c in others if c not in chosen]
+    picks = rng.choice(len(remaining), size=min(count - len(chosen), len(remaining)), replace=False)
+    chosen += [remaining[int(i)] for i in sorted(picks)]
+    return chosen
