@@ -65,6 +65,21 @@ def unit_quad_corners() -> np.ndarray:
     return np.array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]], dtype=np.float32)
 
 
+def floor_disc(radii: np.ndarray, segments: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """A flat disc of concentric rings: (V, 2) float32 x/z offsets and (T*3,) uint32 indices.
+
+    The floor's fade into the background is computed per vertex on these rings, which spares
+    the software rasteriser that work at every pixel.
+    """
+    radii = np.asarray(radii, dtype=np.float64)
+    if radii.ndim != 1 or len(radii) < 2 or radii[0] != 0.0 or np.any(np.diff(radii) <= 0):
+        raise InvalidInputError("disc radii must start at 0 and increase")
+    phi = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    r, p = np.meshgrid(radii, phi, indexing="ij")
+    offsets = np.stack([r * np.cos(p), r * np.sin(p)], axis=-1).reshape(-1, 2)
+    return offsets.astype(np.float32), _grid_indices(len(radii) - 1, segments)
+
+
 def path_ribbon(points_xz: np.ndarray, half_width: float) -> np.ndarray:
     """A flat triangle strip of constant width along a polyline on the floor.
 

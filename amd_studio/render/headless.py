@@ -15,6 +15,7 @@ import numpy as np
 from amd_core.errors import AmdError, InvalidInputError
 
 from .camera import OrbitCamera
+from .framebuffers import unbind_before_release
 from .renderer import RenderOptions, SkeletonRenderer
 
 DEFAULT_SIZE = (320, 240)
@@ -68,6 +69,7 @@ class OffscreenTarget:
         return np.ascontiguousarray(image[::-1])
 
     def release(self) -> None:
+        unbind_before_release(self.ctx, self.framebuffer, self._resolved)
         for gl_object in self._gl:
             gl_object.release()
         self._gl.clear()

@@ -67,15 +67,20 @@ class SkeletonRenderer:
         # Foot highlights only mean something on the SMPL-22 skeleton they are defined for.
         self._feet = np.array(FOOT_JOINTS) if self.parents == PARENTS else np.zeros(0, int)
         self._programs = ProgramLibrary(ctx, shader_dir)
+        self._parts: list = []  # every renderable, released in reverse order
         try:
-            self._skeleton = SkeletonRenderable(ctx, self._programs, self.parents, names)
-            self._preview_skeleton = SkeletonRenderable(ctx, self._programs, self.parents, names)
-            self._shadow = ShadowCaster(ctx, self._programs, self._skeleton.bone_count, LIGHT_DIRECTION)
-            self._ground = GroundRenderable(ctx, self._programs)
-            self._path = RootPathRenderable(ctx, self._programs)
-            self._rings = ContactRingsRenderable(ctx, self._programs, max(len(self._feet), 1), CONTACT_COLOUR)
+            self._skeleton = self._add(SkeletonRenderable(ctx, self._programs, self.parents, names))
+            self._preview_skeleton = self._add(SkeletonRenderable(ctx, self._programs, self.parents, names))
+            self._shadow = self._add(
+                ShadowCaster(ctx, self._programs, self._skeleton.bone_count, LIGHT_DIRECTION)
+            )
+            self._ground = self._add(GroundRenderable(ctx, self._programs))
+            self._path = self._add(RootPathRenderable(ctx, self._programs))
+            self._rings = self._add(
+                ContactRingsRenderable(ctx, self._programs, max(len(self._feet), 1), CONTACT_COLOUR)
+            )
         except Exception:
-            self._programs.release()
+            self._release_gl()  # a shader that fails to build must not strand the others
             raise
         self._motion: DisplayMotion | None = None
         self._preview: DisplayMotion | None = None
@@ -170,8 +175,7 @@ class SkeletonRenderer:
             self._skeleton.set_pose(pose, self._joint_colours(contacts), self._bone_colours(motion.segment_colour_at(frame)))
         shadow_on = options.shadow and pose is not None
         if shadow_on:
-            starts, ends, radii = self._skeleton.bone_segments()
-            self._shadow.render(starts, ends, radii, pose[0, [0, 2]], floor)
+            self._shadow.cast(*self._skeleton.bone_segments(), floor)
 
         target.use()
         target.viewport = (0, 0, width, height)
@@ -180,15 +184,14 @@ class SkeletonRenderer:
 
         ctx = self.ctx
         ctx.enable_only(moderngl.DEPTH_TEST)
-        self._ground.render(
-            view_proj, camera.target[[0, 2]], floor, background, options.grid,
-            self._shadow.texture if shadow_on else None, self._shadow.center, self._shadow.half_size,
-        )  # fmt: skip
+        self._ground.render(view_proj, camera.target[[0, 2]], floor, background, options.grid)
 
+        target.depth_mask = False
+        if shadow_on:
+            self._shadow.receive(view_proj, floor)
         # Floor decals blend over the floor without writing depth, so they never hide each other.
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        target.depth_mask = False
         if motion is not None and options.root_path:
             self._path.render(view_proj, floor, frame)
         if pose is not None and options.contacts and len(self._feet):
@@ -222,15 +225,23 @@ class SkeletonRenderer:
 
     # --- lifetime ---------------------------------------------------------------------------
 
+    def _add(self, part):
+        self._parts.append(part)
+        return part
+
     def release(self) -> None:
         """Free every GL object (the context must be current); safe to call twice."""
         if self._released:
             return
-        for part in (self._rings, self._path, self._ground, self._shadow, self._preview_skeleton, self._skeleton):
-            part.release()
-        self._programs.release()
+        self._release_gl()
         self._motion = self._preview = None
         self._released = True
+
+    def _release_gl(self) -> None:
+        for part in reversed(self._parts):
+            part.release()
+        self._parts.clear()
+        self._programs.release()
 
     def _check_alive(self) -> None:
         if self._released:
