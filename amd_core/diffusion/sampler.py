@@ -24,10 +24,12 @@ in the model's normalised feature space. The model must be in eval mode.
 from __future__ import annotations
 
 import contextlib
+import copy
 from dataclasses import dataclass
 from typing import Iterator
 
 import torch
+from torch import nn
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, GuidedDenoiser
 from amd_core.diffusion.schedule import GaussianSchedule
@@ -67,10 +69,29 @@ class Inpaint:
         return mask.expand(shape)
 
 
+def _reduced_precision(dtype: torch.dtype | None) -> bool:
+    return dtype is not None and dtype != torch.float32
+
+
 def _autocast(device: torch.device, dtype: torch.dtype | None):
-    if dtype is None or dtype == torch.float32:
+    if not _reduced_precision(dtype):
         return contextlib.nullcontext()
     return torch.autocast(device_type=device.type, dtype=dtype)
+
+
+def _inference_model(model: AmdDenoiser, dtype: torch.dtype | None) -> AmdDenoiser:
+    """For reduced precision, a private copy whose linear layers are already in `dtype`.
+
+    Autocast would otherwise cast every weight again at every step (its cast cache dies when
+    each step leaves autocast); layer norms and embeddings stay float32, as autocast wants.
+    """
+    if not _reduced_precision(dtype):
+        return model
+    cast = copy.deepcopy(model)
+    for module in cast.modules():
+        if isinstance(module, nn.Linear):
+            module.to(dtype)
+    return cast
 
 
 def sample_progressive(
@@ -116,6 +137,8 @@ def _loop(model, cond, timesteps, guidance, sampler, generator, inpaint, known,
           schedule, eta, dtype, x, valid, device) -> Iterator[SampleStep]:
     # Each step enters inference mode and autocast on its own, so the consumer's code between
     # steps (previews, UI) never runs inside them.
+    with torch.no_grad():
+        model = _inference_model(model, dtype)
     with torch.inference_mode(), _autocast(device, dtype):
         guided = GuidedDenoiser.prepare(model, cond, guidance)
     total = len(timesteps)

@@ -53,6 +53,7 @@ class DenoiserContext:
     keys_values: tuple[tuple[torch.Tensor, torch.Tensor], ...]
     key_mask: torch.Tensor | None  # (B, Lc) bool, None when every context token is valid
     frame_mask: torch.Tensor       # (B, F) bool
+    frame_encoding: torch.Tensor   # (F, latent) position code of the current frames
 
     @property
     def batch_size(self) -> int:
@@ -176,7 +177,8 @@ class AmdDenoiser(nn.Module):
         for layer in self.layers:
             h, kv = layer.forward_context(h, key_mask)
             keys_values.append(kv)
-        return DenoiserContext(tuple(keys_values), key_mask, cond.frame_mask)
+        frame_encoding = sinusoidal(torch.arange(cond.frames, device=cond.text.device), self.config.latent_dim)
+        return DenoiserContext(tuple(keys_values), key_mask, cond.frame_mask, frame_encoding)
 
     def denoise(self, x_t: torch.Tensor, t: torch.Tensor, context: DenoiserContext) -> torch.Tensor:
         """x0 estimate (B,F,263) for noisy motion x_t at integer timesteps t (B,)."""
@@ -187,10 +189,8 @@ class AmdDenoiser(nn.Module):
                 "(batch, frames, features) matching the condition")
         if t.shape != (b,):
             raise InvalidInputError(f"timesteps must have shape ({b},), got {tuple(t.shape)}")
-        positions = torch.arange(f, device=x_t.device)
         time = self.time_embed(t) + self._type(_TIME)
-        motion = (self.motion_in(x_t) + sinusoidal(positions, self.config.latent_dim)
-                  + self._type(_CUR_MOTION))
+        motion = self.motion_in(x_t) + context.frame_encoding + self._type(_CUR_MOTION)
         h = torch.cat([time[:, None, :], motion], dim=1)
 
         frame_mask = context.frame_mask

@@ -268,6 +268,7 @@ def test_bf16_autocast_sampling_stays_close_to_fp32(model, cond):
     fp32 = sample(model, cond, 24, steps=4, sampler="ddim", noise=noise)
     bf16 = sample(model, cond, 24, steps=4, sampler="ddim", noise=noise, dtype=torch.bfloat16)
     assert bf16.dtype == torch.float32
+    assert all(p.dtype == torch.float32 for p in model.parameters()), "the caller's model is left as it was"
     assert (bf16 - fp32).abs().mean() < 0.05 * fp32.abs().mean()
 
 
