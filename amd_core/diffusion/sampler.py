@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import math
 from dataclasses import dataclass
 from typing import Iterator
 
@@ -94,6 +95,23 @@ def _inference_model(model: AmdDenoiser, dtype: torch.dtype | None) -> AmdDenois
     return cast
 
 
+@dataclass(frozen=True)
+class _Plan:
+    """A validated sampling request."""
+
+    model: AmdDenoiser
+    cond: DenoiserCondition
+    timesteps: list[int]
+    guidance: float
+    sampler: str
+    eta: float
+    dtype: torch.dtype | None
+    schedule: GaussianSchedule
+    generator: torch.Generator | None
+    known: torch.Tensor | None         # (B, F, C) bool, inpainted entries
+    known_values: torch.Tensor | None  # (B, F, C) float32
+
+
 def sample_progressive(
     model: AmdDenoiser,
     cond: DenoiserCondition,
@@ -109,7 +127,10 @@ def sample_progressive(
     dtype: torch.dtype | None = None,
     noise: torch.Tensor | None = None,
 ) -> Iterator[SampleStep]:
-    """Yield a `SampleStep` after every denoising step; see the module docstring."""
+    """Yield a `SampleStep` after every denoising step; see the module docstring.
+
+    Bad arguments raise here, at the call, not at the first `next()`.
+    """
     if sampler not in SAMPLERS:
         raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {SAMPLERS}")
     if model.training:
@@ -117,47 +138,48 @@ def sample_progressive(
     if frames is not None and frames != cond.frames:
         raise InvalidInputError(
             f"frames={frames} but the condition's frame_mask has {cond.frames} frames; make them agree")
+    if not (isinstance(guidance, (int, float)) and math.isfinite(guidance)):
+        raise InvalidInputError(f"the guidance weight must be a finite number (the paper uses 2.5), got {guidance!r}")
     if not eta >= 0.0:
         raise InvalidInputError(f"DDIM eta must be >= 0, got {eta}")
     schedule = schedule or GaussianSchedule()
     timesteps = schedule.timesteps(steps)
     device = cond.text.device
     shape = torch.Size((cond.batch_size, cond.frames, model.config.feature_dim))
-    known = inpaint.expanded_mask(shape) if inpaint is not None else None
+    known = known_values = None
+    if inpaint is not None:
+        known = inpaint.expanded_mask(shape).to(device)
+        known_values = inpaint.values.to(device=device, dtype=torch.float32)
     if noise is None:
         noise = torch.randn(shape, generator=generator, device=device)
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
-    valid = cond.frame_mask[..., None].to(torch.float32)
-    return _loop(model, cond, timesteps, guidance, sampler, generator, inpaint, known,
-                 schedule, eta, dtype, noise.to(torch.float32), valid, device)
+    plan = _Plan(model, cond, timesteps, float(guidance), sampler, float(eta), dtype, schedule,
+                 generator, known, known_values)
+    return _loop(plan, noise.to(torch.float32))
 
 
-def _loop(model, cond, timesteps, guidance, sampler, generator, inpaint, known,
-          schedule, eta, dtype, x, valid, device) -> Iterator[SampleStep]:
+def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
     # Each step enters inference mode and autocast on its own, so the consumer's code between
     # steps (previews, UI) never runs inside them.
+    device, batch = x.device, plan.cond.batch_size
+    valid = plan.cond.frame_mask[..., None].to(torch.float32)
     with torch.no_grad():
-        model = _inference_model(model, dtype)
-    with torch.inference_mode(), _autocast(device, dtype):
-        guided = GuidedDenoiser.prepare(model, cond, guidance)
-    total = len(timesteps)
-    for index, t in enumerate(timesteps):
-        t_next = timesteps[index + 1] if index + 1 < total else None
+        model = _inference_model(plan.model, plan.dtype)
+    with torch.inference_mode(), _autocast(device, plan.dtype):
+        guided = GuidedDenoiser.prepare(model, plan.cond, plan.guidance)
+    total = len(plan.timesteps)
+    for index, t in enumerate(plan.timesteps):
+        t_next = plan.timesteps[index + 1] if index + 1 < total else None
         with torch.inference_mode():
-            t_batch = torch.full((cond.batch_size,), t, dtype=torch.long, device=device)
-            with _autocast(device, dtype):
+            t_batch = torch.full((batch,), t, dtype=torch.long, device=device)
+            with _autocast(device, plan.dtype):
                 x0 = guided(x, t_batch)
             x0 = x0.float() * valid
-            if inpaint is not None:
-                x0 = torch.where(known, inpaint.values.to(x0.dtype), x0)
+            if plan.known is not None:
+                x0 = torch.where(plan.known, plan.known_values, x0)
             if t_next is not None:
-                x = _next_state(schedule, sampler, eta, x, x0, t, t_next, generator)
-                if inpaint is not None:
-                    t_next_batch = torch.full_like(t_batch, t_next)
-                    renoised = schedule.q_sample(inpaint.values.to(x.dtype), t_next_batch,
-                                                 _randn(x, generator))
-                    x = torch.where(known, renoised, x)
+                x = _next_state(plan, x, x0, t, t_next)
         # A normal tensor (not an inference tensor) so the consumer may edit it in place.
         yield SampleStep(index + 1, total, t, x0.clone())
 
@@ -166,18 +188,22 @@ def _randn(like: torch.Tensor, generator: torch.Generator | None) -> torch.Tenso
     return torch.randn(like.shape, generator=generator, device=like.device, dtype=like.dtype)
 
 
-def _next_state(schedule: GaussianSchedule, sampler: str, eta: float, x_t: torch.Tensor,
-                x0: torch.Tensor, t: int, t_next: int, generator: torch.Generator | None) -> torch.Tensor:
-    ab_next = float(schedule.alphas_cumprod[t_next])
-    if sampler == "amd":
+def _next_state(plan: _Plan, x_t: torch.Tensor, x0: torch.Tensor, t: int, t_next: int) -> torch.Tensor:
+    """The noisy motion at `t_next` from the estimate x0 at `t`, known entries re-imposed."""
+    ab, ab_next = (float(plan.schedule.alphas_cumprod[i]) for i in (t, t_next))
+    if plan.sampler == "amd":
         # Re-diffuse the estimate straight to the next timestep (paper Eq. 7).
-        return ab_next ** 0.5 * x0 + (1.0 - ab_next) ** 0.5 * _randn(x0, generator)
-    ab = float(schedule.alphas_cumprod[t])
-    eps = (x_t - ab ** 0.5 * x0) / (1.0 - ab) ** 0.5
-    sigma = eta * ((1.0 - ab_next) / (1.0 - ab) * (1.0 - ab / ab_next)) ** 0.5
-    x_next = ab_next ** 0.5 * x0 + max(1.0 - ab_next - sigma ** 2, 0.0) ** 0.5 * eps
-    if sigma > 0:
-        x_next = x_next + sigma * _randn(x0, generator)
+        x_next = ab_next ** 0.5 * x0 + (1.0 - ab_next) ** 0.5 * _randn(x0, plan.generator)
+    else:
+        eps = (x_t - ab ** 0.5 * x0) / (1.0 - ab) ** 0.5
+        sigma = plan.eta * ((1.0 - ab_next) / (1.0 - ab) * (1.0 - ab / ab_next)) ** 0.5
+        x_next = ab_next ** 0.5 * x0 + max(1.0 - ab_next - sigma ** 2, 0.0) ** 0.5 * eps
+        if sigma > 0:
+            x_next = x_next + sigma * _randn(x0, plan.generator)
+    if plan.known is not None:
+        # Known entries follow q(x_t | known values), so the network sees them at the right noise level.
+        renoised = ab_next ** 0.5 * plan.known_values + (1.0 - ab_next) ** 0.5 * _randn(x0, plan.generator)
+        x_next = torch.where(plan.known, renoised, x_next)
     return x_next
 
 
@@ -190,11 +216,15 @@ def sample(
     sampler: str = "amd",
     generator: torch.Generator | None = None,
     inpaint: Inpaint | None = None,
-    **options,
+    *,
+    schedule: GaussianSchedule | None = None,
+    eta: float = 0.0,
+    dtype: torch.dtype | None = None,
+    noise: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Run `sample_progressive` to the end and return the final x0 (B, F, 263)."""
     last = None
-    for last in sample_progressive(model, cond, frames, steps, guidance, sampler, generator,
-                                   inpaint, **options):
+    for last in sample_progressive(model, cond, frames, steps, guidance, sampler, generator, inpaint,
+                                   schedule=schedule, eta=eta, dtype=dtype, noise=noise):
         pass
     return last.x0
