@@ -12,12 +12,13 @@ Modules: `schedule` (betas, q_sample, respacing), `losses` (Eq. 8-13, LossWeight
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, GuidedDenoiser, combine_guidance
 from amd_core.diffusion.losses import LOSS_TERMS, LossWeights, motion_loss_terms, training_losses
-from amd_core.diffusion.sampler import (DEFAULT_STEPS, SAMPLERS, Inpaint, SampleStep, sample,
-                                        sample_progressive)
+from amd_core.diffusion.sampler import (DEFAULT_STEPS, SAMPLERS, Inpaint, SampleStep, preferred_dtype,
+                                        sample, sample_progressive)
 from amd_core.diffusion.schedule import GaussianSchedule
 
 __all__ = [
     "DEFAULT_GUIDANCE", "DEFAULT_STEPS", "GaussianSchedule", "GuidedDenoiser", "Inpaint",
     "LOSS_TERMS", "LossWeights", "SAMPLERS", "SampleStep", "combine_guidance", "motion_loss_terms",
+    "preferred_dtype",
     "sample", "sample_progressive", "training_losses",
 ]

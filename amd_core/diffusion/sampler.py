@@ -17,7 +17,8 @@ exactly (the Fill baseline of Sec. 4.3 refills a window with the rest held fixed
 
 All randomness comes from `generator` (or the given initial `noise`): the same seed gives
 the same motion bit for bit. The network runs under `torch.inference_mode()` and, with
-`dtype=torch.bfloat16`, under autocast; the state and the yielded x0 stay float32. Motion is
+`dtype=torch.bfloat16`, under autocast (`preferred_dtype(device)` says whether the hardware
+runs bf16 natively); the state and the yielded x0 stay float32. Motion is
 in the model's normalised feature space. The model must be in eval mode.
 """
 
@@ -68,6 +69,23 @@ class Inpaint:
                 f"Inpaint needs values of shape {tuple(shape)} and a mask of {tuple(shape[:2])} or "
                 f"{tuple(shape)}; got values {tuple(self.values.shape)}, mask {tuple(self.mask.shape)}")
         return mask.expand(shape)
+
+
+def preferred_dtype(device: torch.device | str) -> torch.dtype | None:
+    """bfloat16 where the hardware runs it natively (CUDA with bf16, CPUs with oneDNN bf16), else None.
+
+    On such CPUs bf16 autocast samples about twice as fast as float32 for a small loss of
+    precision (the denoised motion differs by a few percent of its magnitude).
+    """
+    device = torch.device(device)
+    if device.type == "cuda":
+        return torch.bfloat16 if torch.cuda.is_bf16_supported() else None
+    if device.type == "cpu":
+        try:
+            return torch.bfloat16 if torch.ops.mkldnn._is_mkldnn_bf16_supported() else None
+        except (AttributeError, RuntimeError):  # builds without oneDNN
+            return None
+    return None
 
 
 def _reduced_precision(dtype: torch.dtype | None) -> bool:
