@@ -15,7 +15,8 @@ rules tag them the way spaCy does, without a language model:
 - a word that can be a noun or a verb ("wave", "bow", "walk") is a NOUN after a determiner,
   a possessive, an adjective or, uninflected, after a noun ("a goodbye wave"), else a VERB;
   "left"/"right" are ADJ before a noun, ADV after a verb ("turns left"), else NOUN;
-- an unknown word falls back on its suffix (-ly ADV, -ing VERB, -ed VERB, else NOUN).
+- an unknown word falls back on its suffix (-ly ADV; -ing and -ed ADJ before a noun phrase's
+  head, else VERB; else NOUN).
 """
 
 from __future__ import annotations
@@ -255,6 +256,8 @@ def _tag_word(word: str, previous: str | None, following: str | None) -> Token:
         return Token(word, "ADJ")
     if word in ADVERBS or word.endswith("ly"):
         return Token(word, "ADV")
+    if nominal_context and word.endswith(("ed", "ing")):  # "a cross-legged dancer", "a rising arm"
+        return Token(word, "ADJ")
     if word.endswith("ing") and len(word) > 5:
         return Token(word[:-3], "VERB")
     if word.endswith("ed") and len(word) > 4:
