@@ -2,7 +2,11 @@
 
 Plays the reference clip (../shared/data/humanml3d_reference, 012314) at half-frame steps so
 that every frame interpolates and re-uploads its pose, finishing each frame as a window's
-buffer swap would. Prints one row per feature setting at 1280x720 and 640x360.
+buffer swap would. Prints one row per feature setting at 1280x720 and 640x360: frames per
+second by the wall clock, and the CPU time per frame of the whole process (the Python side
+plus Mesa's rasteriser threads), which other programs on the machine do not inflate. On a
+software rasteriser the wall-clock figure depends on how busy the cores are: the load
+average is printed with the table.
 
     .venv/bin/python benchmarks/bench_render.py [--frames 240] [--data ../shared/data]
 """
@@ -11,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import time
 from pathlib import Path
 
@@ -34,16 +39,18 @@ SETTINGS = {
 }
 
 
-def frames_per_second(renderer, target, camera, width, height, frames: int) -> float:
+def measure(renderer, target, camera, width, height, frames: int) -> tuple[float, float]:
+    """(frames per second by the wall clock, CPU milliseconds per frame)."""
     count = renderer.frame_count
-    for i in range(10):  # warm up: shader compilation, first uploads
+    for i in range(10):  # warm up: shader variants, first uploads
         renderer.draw(i * 0.5 % (count - 1), camera, width, height, target.framebuffer)
     renderer.ctx.finish()
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     for i in range(frames):
         renderer.draw(i * 0.5 % (count - 1), camera, width, height, target.framebuffer)
         renderer.ctx.finish()
-    return frames / (time.perf_counter() - start)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return frames / wall, 1000.0 * cpu / frames
 
 
 def main() -> None:
@@ -62,20 +69,24 @@ def main() -> None:
     renderer.set_motion(joints, segments)
     renderer.set_preview(joints[::-1].copy())
     camera = camera_for_pose(joints[0])
-    print(f"renderer: {ctx.info['GL_RENDERER']}; {args.frames} frames per row, ctx.finish() each frame")
+    load = ", ".join(f"{value:.1f}" for value in os.getloadavg())
+    print(f"renderer: {ctx.info['GL_RENDERER']}; {os.cpu_count()} cores, load average {load}")
+    print(f"{args.frames} frames per row, ctx.finish() after each; fps by the wall clock, CPU ms per frame")
     print()
-    print("| setting | " + " | ".join(f"{w}x{h} fps (ms)" for w, h in SIZES) + " |")
-    print("| --- | " + " | ".join("---:" for _ in SIZES) + " |")
+    print("| setting | " + " | ".join(f"{w}x{h} fps | CPU ms" for w, h in SIZES) + " |")
+    print("| --- | " + " | ".join("---: | ---:" for _ in SIZES) + " |")
     for name, (changes, samples) in SETTINGS.items():
         renderer.options = dataclasses.replace(RenderOptions(), **changes)
         cells = []
         for width, height in SIZES:
             target = OffscreenTarget(ctx, width, height, samples)
-            fps = frames_per_second(renderer, target, camera, width, height, args.frames)
+            fps, cpu_ms = measure(renderer, target, camera, width, height, args.frames)
             target.release()
-            cells.append(f"{fps:6.0f} ({1000.0 / fps:5.2f})")
+            cells.append(f"{fps:5.0f} | {cpu_ms:5.1f}")
         print(f"| {name} | " + " | ".join(cells) + " |")
-    assert ctx.error == "GL_NO_ERROR", ctx.error
+    error = ctx.error
+    if error != "GL_NO_ERROR":
+        raise SystemExit(f"OpenGL reported {error}")
     renderer.release()
     ctx.release()
 

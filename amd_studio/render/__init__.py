@@ -1,0 +1,6 @@
+"""The viewport's renderer: moderngl, Qt-free, on a QOpenGLWidget's context or a headless one.
+
+- `renderer.SkeletonRenderer(ctx, shader_dir)`: `set_motion`, `set_preview`, `draw`, `release`.
+- `camera.OrbitCamera`: orbit, pan, zoom, follow, reset; view and projection matrices.
+- `headless`: EGL context, offscreen framebuffer, `render_image` and `render_to_png`.
+"""

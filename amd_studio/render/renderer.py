@@ -31,8 +31,8 @@ NEUTRAL_BONE = np.array([0.72, 0.72, 0.74], np.float32)
 SEGMENT_TINT = 0.7  # how much of the segment's colour the bones take
 JOINT_COLOUR = np.array([0.93, 0.92, 0.90], np.float32)
 CONTACT_COLOUR = np.array([1.0, 0.22, 0.38], np.float32)
-PREVIEW_COLOUR = np.array([0.55, 0.85, 1.0], np.float32)
-PREVIEW_ALPHA = 0.45
+PREVIEW_COLOUR = np.array([0.9, 0.94, 1.0], np.float32)
+PREVIEW_ALPHA = 0.4
 
 
 class RendererReleasedError(AmdError, RuntimeError):
@@ -179,17 +179,23 @@ class SkeletonRenderer:
 
         target.use()
         target.viewport = (0, 0, width, height)
+        target.depth_mask = True  # a clear with depth writes off would leave old depths
         background = np.asarray(options.background, np.float32)
         target.clear(*background, 1.0, depth=1.0)
 
         ctx = self.ctx
+        # The skeleton goes first: the floor's pixels behind it then fail the depth test
+        # before their shader runs, and the floor is the most expensive thing to shade.
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        if pose is not None:
+            self._skeleton.render(view_proj, eye, LIGHT_DIRECTION)
         ctx.enable_only(moderngl.DEPTH_TEST)
         self._ground.render(view_proj, camera.target[[0, 2]], floor, background, options.grid)
 
+        # Floor decals blend over the floor without writing depth, so they never hide each other.
         target.depth_mask = False
         if shadow_on:
             self._shadow.receive(view_proj, floor)
-        # Floor decals blend over the floor without writing depth, so they never hide each other.
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         if motion is not None and options.root_path:
@@ -198,19 +204,19 @@ class SkeletonRenderer:
             self._rings.render(view_proj, floor, pose[self._feet], motion.contacts_at(frame))
         target.depth_mask = True
 
-        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        if pose is not None:
-            self._skeleton.render(view_proj, eye, LIGHT_DIRECTION)
-
         if self._preview is not None and options.preview:
-            preview_pose = self._preview.pose_at(float(frame) - self._preview_start)
-            joint_colours = np.broadcast_to(PREVIEW_COLOUR, (len(self.parents), 3))
-            bone_colours = np.broadcast_to(PREVIEW_COLOUR, (self._preview_skeleton.bone_count, 3))
-            self._preview_skeleton.set_pose(preview_pose, joint_colours, bone_colours)
-            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-            self._preview_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=PREVIEW_ALPHA, rim=0.8)
+            self._draw_preview(frame, view_proj, eye)
         ctx.enable_only(moderngl.NOTHING)
+
+    def _draw_preview(self, frame: float, view_proj: np.ndarray, eye: np.ndarray) -> None:
+        """The translucent skeleton of the model's current estimate, drawn last to blend."""
+        pose = self._preview.pose_at(float(frame) - self._preview_start)
+        joint_colours = np.broadcast_to(PREVIEW_COLOUR, (len(self.parents), 3))
+        bone_colours = np.broadcast_to(PREVIEW_COLOUR, (self._preview_skeleton.bone_count, 3))
+        self._preview_skeleton.set_pose(pose, joint_colours, bone_colours)
+        self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self._preview_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=PREVIEW_ALPHA, rim=0.8)
 
     def _joint_colours(self, contacts: np.ndarray) -> np.ndarray:
         colours = np.tile(JOINT_COLOUR, (len(self.parents), 1))

@@ -105,8 +105,11 @@ def test_preview_skeleton_shows_over_the_motion_and_clears_without_a_trace(gl_ct
         renderer.release()
     added = changed_pixels(ghost, plain)
     assert added.sum() > 100
-    r, g, b = mean_colour(ghost, added)
-    assert b > r + 15  # translucent light blue, unlike the segment colours
+    colour = mean_colour(ghost, added)
+    # Translucent grey-white: unsaturated, unlike the segment colours of the motion itself.
+    assert colour.max() - colour.min() < 0.2 * colour.max()
+    body = mean_colour(plain, changed_pixels(plain, draw_scene(gl_ctx, None, camera)))
+    assert body.max() - body.min() > 0.3 * body.max()
     np.testing.assert_array_equal(cleared, plain)
 
 
