@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 
 from amd_core.bvh import BvhMotion, read_bvh, write_bvh
-from amd_core.bvh.resample import resample_positions
+from amd_core.bvh.resample import resample_bvh_positions
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.features import FEATURE_DIM, features_to_joints, joints_to_features
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS
@@ -80,10 +80,16 @@ def load_npy_motion(path: str | Path, sample: int = 0, stats: str | Path | None 
     return joints, kind
 
 
-def smpl_joints_from_bvh(motion: BvhMotion) -> tuple[np.ndarray, str]:
-    """SMPL-22 joint positions (F, 22, 3) at the file's frame rate, and the skeleton's name."""
+def smpl_joints_from_bvh(motion: BvhMotion, fps: float | None = None) -> tuple[np.ndarray, str]:
+    """SMPL-22 joint positions (F, 22, 3) at `fps` (default: the file's), and the skeleton's name.
+
+    Resampling slerps the file's own rotations before kinematics, so bones stay rigid.
+    """
+    positions = motion.positions
+    if fps is not None and abs(fps - motion.fps) > 1e-6 * fps:
+        positions = resample_bvh_positions(motion, fps)
     if set(JOINT_NAMES) <= set(motion.names):
-        return motion.positions[:, [motion.names.index(n) for n in JOINT_NAMES]], "SMPL-22"
+        return positions[:, [motion.names.index(n) for n in JOINT_NAMES]], "SMPL-22"
     try:
         from amd_core.data.bandai import mapping_matrix  # the dataset builder's joint mapping
 
@@ -95,7 +101,7 @@ def smpl_joints_from_bvh(motion: BvhMotion) -> tuple[np.ndarray, str]:
             "onto SMPL-22; convert files with SMPL-22 joint names (as `amd convert` and Blender exports "
             "of them write) or Bandai-Namco clips",
         ) from None
-    return np.einsum("sj,fjc->fsc", matrix, motion.positions), "Bandai-Namco"
+    return np.einsum("sj,fjc->fsc", matrix, positions), "Bandai-Namco"
 
 
 def convert(
@@ -133,8 +139,8 @@ def convert(
         if stats is not None:
             raise InvalidInputError("stats denormalise .npy features; a BVH input needs none")
         motion = read_bvh(source, units=units)
-        joints, kind = smpl_joints_from_bvh(motion)
-        source_fps = motion.fps
+        joints, kind = smpl_joints_from_bvh(motion, fps=HUMANML3D_FPS if suffixes[1] == ".npy" else None)
+        source_fps = HUMANML3D_FPS if suffixes[1] == ".npy" else motion.fps
     frames_in = len(joints)
 
     if suffixes[1] == ".bvh":
@@ -144,8 +150,6 @@ def convert(
         frames_out = read_frame_count(output)
     else:
         fps_out = HUMANML3D_FPS
-        if abs(source_fps - HUMANML3D_FPS) > 1e-3:
-            joints = resample_positions(joints, source_fps, HUMANML3D_FPS)
         result = joints_to_features(joints) if (to or "joints") == "features" else joints
         np.save(output, result.astype(np.float32))
         frames_out = len(result)

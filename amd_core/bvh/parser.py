@@ -86,24 +86,28 @@ def parse_bvh_file(path: str | Path) -> ParsedBvh:
         raise FileFormatError(path, "no such file; check the path") from None
     except IsADirectoryError:
         raise FileFormatError(path, "this is a folder, not a BVH file") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")  # joint names from old Windows exporters; numbers are ASCII anyway
-    return parse_bvh_text(text, path)
+    return parse_bvh_bytes(raw, path)
 
 
 def parse_bvh_text(text: str, path: str | Path = "<string>") -> ParsedBvh:
+    return parse_bvh_bytes(text.encode("utf-8"), path)
+
+
+def parse_bvh_bytes(raw: bytes, path: str | Path = "<string>") -> ParsedBvh:
+    """Parse BVH content; only the small header is decoded to text, the frames stay bytes."""
     path = Path(path)
-    if text.startswith("\ufeff"):
-        text = text[1:]
-    motion_start = _motion_data_start(text)
-    lines = _Lines(path, text[:motion_start].splitlines())
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]  # a UTF-8 byte order mark
+    motion_start = _motion_data_start(raw)
+    header = raw[:motion_start]
+    try:
+        text = header.decode("utf-8")
+    except UnicodeDecodeError:
+        text = header.decode("latin-1")  # joint names from old Windows exporters
+    lines = _Lines(path, text.splitlines())
     hierarchy = _parse_hierarchy(lines)
     frames, frame_time, data_first_line = _parse_motion_header(lines, path)
-    values = _parse_frames(
-        text[motion_start:], path, frames, hierarchy["num_channels"], data_first_line
-    )
+    values = _parse_frames(raw[motion_start:], path, frames, hierarchy["num_channels"], data_first_line)
     return ParsedBvh(
         path=path,
         names=tuple(hierarchy["names"]),
@@ -118,14 +122,14 @@ def parse_bvh_text(text: str, path: str | Path = "<string>") -> ParsedBvh:
     )
 
 
-_FRAME_TIME_LINE = re.compile(r"^[ \t]*Frame[ \t]+Time:?[^\n]*\n?", re.MULTILINE | re.IGNORECASE)
+_FRAME_TIME_LINE = re.compile(rb"^[ \t]*Frame[ \t]+Time:?[^\n]*\n?", re.MULTILINE | re.IGNORECASE)
 
 
-def _motion_data_start(text: str) -> int:
-    """Offset just after the 'Frame Time:' line, or the end of the text when there is none
+def _motion_data_start(raw: bytes) -> int:
+    """Offset just after the 'Frame Time:' line, or the end of the content when there is none
     (the hierarchy parser then reports what is missing, with its line)."""
-    match = _FRAME_TIME_LINE.search(text)
-    return len(text) if match is None else match.end()
+    match = _FRAME_TIME_LINE.search(raw)
+    return len(raw) if match is None else match.end()
 
 
 def _parse_hierarchy(lines: _Lines) -> dict:
@@ -276,9 +280,8 @@ def _parse_motion_header(lines: _Lines, path: Path) -> tuple[int, float, int]:
     return frames, frame_time, lines.line_number + 1
 
 
-def _parse_frames(text: str, path: Path, frames: int, channels: int, first_line: int) -> np.ndarray:
+def _parse_frames(data: bytes, path: Path, frames: int, channels: int, first_line: int) -> np.ndarray:
     """Frame lines -> (frames, channels); errors name the first broken line."""
-    data = text.encode("ascii", errors="replace")  # any non-ASCII byte is a bad number anyway
     counts, line_numbers = _tokens_per_line(data, first_line)
     if len(counts) < frames:
         last = line_numbers[-1] if len(line_numbers) else first_line - 1

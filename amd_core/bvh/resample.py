@@ -51,3 +51,19 @@ def resample_positions(positions: np.ndarray, source_fps: float, target_fps: flo
     return np.stack([np.interp(times, source_times, flat[:, k]) for k in range(flat.shape[1])], -1).reshape(
         (len(times),) + positions.shape[1:]
     )
+
+
+def resample_bvh_positions(motion, target_fps: float) -> np.ndarray:
+    """World joint positions (F', J, 3) of a `BvhMotion` at `target_fps`, rigid bones kept.
+
+    Rotations are slerped and local translations blended before forward kinematics, so
+    bones keep their lengths and rigid parts (a pelvis, a shoulder girdle) their shape, which
+    blending world positions would bend on fast motion.
+    """
+    from amd_core.bvh.reader import forward_kinematics
+
+    frames, joints = motion.local_rotations.shape[:2]
+    rotations, _ = resample_motion(motion.local_rotations, motion.positions[:, 0], motion.fps, target_fps)
+    translations = resample_positions(motion.local_translations, motion.fps, target_fps)
+    positions, _ = forward_kinematics(motion.parents, rotations, translations)
+    return positions

@@ -113,6 +113,22 @@ def test_bandai_bvh_to_joints_at_20_fps(tmp_path, shared_data):
     assert np.linalg.norm(joints[-1, 0, [0, 2]] - joints[0, 0, [0, 2]]) > 1.0
 
 
+def test_bandai_kick_resampled_with_rigid_bones(tmp_path, shared_data):
+    # 30 -> 20 fps by slerping the file's rotations: bones and the pelvis and shoulder
+    # triangles stay rigid even in a fast kick, so the clip round-trips through BVH exactly.
+    from amd_core.features import canonicalize_joints
+    from amd_core.skeleton import bone_lengths
+
+    source = shared_data / "bandai" / "Bandai-Namco-Research-Motiondataset-1" / "data" / "dataset-1_kick_normal_001.bvh"
+    assert main(["convert", str(source), str(tmp_path / "kick.npy")]) == 0
+    joints = np.load(tmp_path / "kick.npy").astype(np.float64)
+    assert bone_lengths(joints).std(axis=0).max() < 1e-5
+    canonical = canonicalize_joints(joints)
+    np.save(tmp_path / "canonical.npy", canonical)
+    assert main(["convert", str(tmp_path / "canonical.npy"), str(tmp_path / "kick.bvh")]) == 0
+    assert _max_mm(_bvh_joints(tmp_path / "kick.bvh")[1], canonical) < 0.1
+
+
 @pytest.mark.parametrize(
     "make, arguments, message",
     [
