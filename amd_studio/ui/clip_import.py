@@ -1,9 +1,9 @@
 """A BVH clip -> HumanML3D features, to put it on the timeline as a locked segment (Qt-free).
 
 SMPL-22 files (what the studio exports, or any file with the HumanML3D joint names) map
-joint for joint; Bandai-Namco skeletons go through the dataset builder's documented mapping.
-The clip is resampled to 20 fps and run through the full feature pipeline, so the next
-segment continues from it exactly as from a generated one.
+joint for joint; Bandai-Namco skeletons go through the dataset builder's documented mapping
+(both as `amd convert` reads them). The clip is resampled to 20 fps and run through the full
+feature pipeline, so the next segment continues from it exactly as from a generated one.
 """
 
 from __future__ import annotations
@@ -12,39 +12,20 @@ from pathlib import Path
 
 import numpy as np
 
-from amd_core.bvh import BvhMotion, read_bvh
+from amd_core.bvh import read_bvh
+from amd_core.convert import smpl_joints_from_bvh
+from amd_core.data.clips import resample_positions
 from amd_core.errors import FileFormatError
 from amd_core.features import joints_to_features
-from amd_core.skeleton import JOINT_NAMES
 from amd_core.timeline import FPS, Segment, SegmentState, Status, Take
 
 MIN_CLIP_FRAMES = 10  # half a second: anything shorter gives the next segment no motion to continue
 
 
-def smpl_joints(motion: BvhMotion) -> np.ndarray:
-    """World joint positions (F, 22, 3) in metres at the file's frame rate."""
-    path = motion.path
-    if set(JOINT_NAMES) <= set(motion.names):
-        return motion.positions[:, [motion.names.index(name) for name in JOINT_NAMES]]
-    from amd_core.data.bandai import bandai_to_smpl
-
-    try:
-        return bandai_to_smpl(motion)
-    except ValueError:
-        raise FileFormatError(
-            path,
-            "its skeleton is neither SMPL-22 (joints named pelvis, l_hip, ..., r_wrist) nor the "
-            f"Bandai-Namco one; its joints are {', '.join(motion.names[:8])}... "
-            "Retarget it to SMPL-22 first",
-        ) from None
-
-
 def clip_features(path: str | Path) -> np.ndarray:
     """Features (F-1, 263) of the clip at 20 fps."""
-    from amd_core.data.clips import resample_positions
-
     motion = read_bvh(path)
-    joints = smpl_joints(motion)
+    joints, _skeleton = smpl_joints_from_bvh(motion)
     if abs(motion.fps - FPS) > 1e-3:
         joints = resample_positions(joints, motion.fps, FPS)
     if len(joints) < MIN_CLIP_FRAMES + 1:

@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
     QMessageBox,
 )
 
+from amd_core.bvh import write_bvh
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.project import SUFFIX, discard_autosave, load_project, save_project, write_autosave
 from amd_core.timeline import FPS, Timeline
@@ -50,12 +51,6 @@ class ExportOptions(QDialog):
         form.addRow("Frame rate", self.fps)
         form.addRow("Units", self.units)
         form.addRow(buttons)
-
-
-def write_bvh(path: Path, joints: np.ndarray, fps: int, units: str) -> None:
-    from amd_core.bvh import write_bvh as write
-
-    write(path, joints, fps=fps, units=units)
 
 
 class FileActions:
@@ -218,6 +213,7 @@ class FileActions:
     def _motion_frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
         """Joints and features of the whole timeline or the selected segment."""
         timeline = self.window.editor.timeline
+        self.window.refresh_motion()  # edits of this event-loop turn may not be decoded yet
         motion = self.window.motion
         if not len(timeline):
             raise InvalidInputError("the timeline is empty: add and generate a segment first")
@@ -250,7 +246,7 @@ class FileActions:
     def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "cm") -> Path | None:
         joints, _ = self._motion_frames(selected)
         try:
-            write_bvh(Path(path), joints, fps, units)
+            write_bvh(Path(path), joints, fps=fps, units=units)
         except (AmdError, OSError) as error:
             self.window.report_error("Export BVH", error)
             return None

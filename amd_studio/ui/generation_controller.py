@@ -12,6 +12,7 @@ import secrets
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
+from amd_core.duration.model import CLASS_FRAMES
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.generation.requests import SegmentResult
 from amd_core.timeline import SegmentState, Status, Take
@@ -131,8 +132,9 @@ class GenerationController(QObject):
         timeline = self.editor.timeline
         if result.duration is not None:
             estimate = result.duration
-            timeline.set_prediction(index, estimate.frames, list(zip(estimate.class_frames.tolist(),
-                                                                      estimate.probabilities.tolist())))
+            classes = getattr(estimate, "class_frames", CLASS_FRAMES)
+            distribution = list(zip(np.asarray(classes).tolist(), np.asarray(estimate.probabilities).tolist()))
+            timeline.set_prediction(index, estimate.frames, distribution)
         take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
         regenerated = result.seed != timeline[index].seed
         verb = "Regenerate" if regenerated else "Generate"

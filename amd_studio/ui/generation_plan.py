@@ -46,7 +46,8 @@ def held_result(segment: Segment, index: int) -> SegmentResult:
     take = segment.take
     if take is None:
         raise InvalidInputError(f"segment {index + 1} has no motion to hold")
-    return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features)
+    # a writable copy: takes are read-only, and torch refuses to wrap read-only arrays
+    return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features.copy())
 
 
 def request_for(segment: Segment, seed: int | None = None) -> SegmentRequest:

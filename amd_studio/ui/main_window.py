@@ -58,7 +58,7 @@ class MainWindow(QMainWindow):
         self.longest_stall: float | None = None
         self.generation = GenerationController(self.editor, holder, self)
         self.motion: TimelineMotion = build_motion(timeline)
-        self._motion_dirty = False
+        self._shown_motion_key: tuple | None = None
         self._connected_timeline: Timeline | None = None
 
         self.viewport = Viewport()
@@ -272,7 +272,7 @@ class MainWindow(QMainWindow):
             self._connected_timeline.changed.disconnect(self._on_timeline_changed)
         self._connected_timeline = self.editor.timeline
         self._connected_timeline.changed.connect(self._on_timeline_changed)
-        self.refresh_motion()
+        self.refresh_motion(force=True)
 
     def set_timeline(self, timeline: Timeline) -> None:
         """Replace the document (open, new, recover): views follow, history starts afresh."""
@@ -288,21 +288,25 @@ class MainWindow(QMainWindow):
 
     def _on_timeline_changed(self) -> None:
         # Decoding happens once per event-loop turn however many edits arrived meanwhile.
-        self._motion_dirty = True
         self._motion_timer.start()
 
-    def refresh_motion(self) -> None:
+    def _motion_key(self) -> tuple:
+        # The motion depends only on the active takes and the blocks' lengths, not on
+        # statuses or prompts: progress updates during generation must not re-decode it.
+        return tuple((id(s.take), s.display_frames) for s in self.editor.timeline.segments)
+
+    def refresh_motion(self, force: bool = False) -> None:
         """Rebuild the motion from the takes and hand it to the viewport and plots."""
-        self._motion_dirty = False
+        key = self._motion_key()
+        if not force and key == self._shown_motion_key:
+            return
+        self._shown_motion_key = key
         motion = build_motion(self.editor.timeline)
-        same = (motion.frames == self.motion.frames and motion.seams == self.motion.seams
-                and motion.joints.tobytes() == self.motion.joints.tobytes())
         self.motion = motion
         self.playback.set_length(motion.frames)
         self._update_loop_span()
-        if not same:
-            self.viewport.set_motion(motion)
-            self.plots.set_motion(motion)
+        self.viewport.set_motion(motion)
+        self.plots.set_motion(motion)
         self._on_position(self.playback.position)
 
     def _on_position(self, frame: float) -> None:

@@ -60,6 +60,12 @@ class MotionPlots(QWidget):
         for plot, line in zip(self.plots, self.playheads):
             plot.addItem(line, ignoreBounds=True)
         self._seam_lines: list[tuple[pg.PlotItem, pg.InfiniteLine]] = []
+        longest = max(len(joints) for joints in JOINT_CHOICES.values())
+        self._speed_curves = [self.speed.plot(pen=pg.mkPen(LINE_COLOURS[n % len(LINE_COLOURS)], width=1.5))
+                              for n in range(longest)]
+        self._contact_curves = [self.contacts.plot(pen=pg.mkPen(LINE_COLOURS[n], width=1.5))
+                                for n in range(len(FOOT_JOINTS))]
+        self._height_curve = self.height_plot.plot(pen=pg.mkPen((200, 200, 210), width=1.5))
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addLayout(header)
@@ -78,37 +84,47 @@ class MotionPlots(QWidget):
 
     @property
     def seam_times(self) -> list[float]:
-        return sorted({line.value() for plot, line in self._seam_lines})
+        return sorted({line.value() for plot, line in self._seam_lines if line.isVisible()})
 
     def _redraw(self) -> None:
-        for plot in self.plots:
-            for item in plot.listDataItems():
-                plot.removeItem(item)
-        for plot, line in self._seam_lines:
-            plot.removeItem(line)
-        self._seam_lines = []
-        self.speed.legend.clear()
+        """Update the curves in place (creating items is what makes pyqtgraph slow)."""
         motion = self._motion
         if motion is None or motion.frames == 0:
+            for curve in self._speed_curves + self._contact_curves + [self._height_curve]:
+                curve.setData([], [])
+            self._show_seams(())
             return
         seconds = np.arange(motion.frames) / FPS
         # frames without a motion (pose held) are left out rather than drawn as flat lines
         mask = motion.has_motion
         speeds = joint_speeds(motion.joints)
-        for number, joint in enumerate(self.selected_joints()):
-            values = np.where(mask, speeds[:, joint], np.nan)
-            colour = LINE_COLOURS[number % len(LINE_COLOURS)]
-            self.speed.plot(seconds, values, pen=pg.mkPen(colour, width=1.5), name=JOINT_NAMES[joint],
-                            connect="finite")
-        for number in range(len(FOOT_JOINTS)):
-            values = np.where(mask, number + 0.1 + 0.8 * motion.contacts[:, number], np.nan)
-            self.contacts.plot(seconds, values, pen=pg.mkPen(LINE_COLOURS[number], width=1.5), connect="finite")
-        self.height_plot.plot(seconds, np.where(mask, motion.joints[:, 0, 1], np.nan),
-                              pen=pg.mkPen((200, 200, 210), width=1.5), connect="finite")
-        for seam in motion.seams:
+        joints = self.selected_joints()
+        self.speed.legend.clear()
+        for number, curve in enumerate(self._speed_curves):
+            if number < len(joints):
+                curve.setData(seconds, np.where(mask, speeds[:, joints[number]], np.nan), connect="finite")
+                self.speed.legend.addItem(curve, JOINT_NAMES[joints[number]])
+                curve.show()
+            else:
+                curve.hide()
+        for number, curve in enumerate(self._contact_curves):
+            curve.setData(seconds, np.where(mask, number + 0.1 + 0.8 * motion.contacts[:, number], np.nan),
+                          connect="finite")
+        self._height_curve.setData(seconds, np.where(mask, motion.joints[:, 0, 1], np.nan), connect="finite")
+        self._show_seams(motion.seams)
+        self.speed.setXRange(0, max(motion.frames - 1, 1) / FPS, padding=0.01)
+
+    def _show_seams(self, seams) -> None:
+        needed = len(seams) * len(self.plots)
+        pen = pg.mkPen((160, 160, 160), style=pg.QtCore.Qt.PenStyle.DashLine)
+        while len(self._seam_lines) < needed:
             for plot in self.plots:
-                pen = pg.mkPen((160, 160, 160), style=pg.QtCore.Qt.PenStyle.DashLine)
-                line = pg.InfiniteLine(seam / FPS, angle=90, pen=pen)
+                line = pg.InfiniteLine(angle=90, pen=pen)
                 plot.addItem(line, ignoreBounds=True)
                 self._seam_lines.append((plot, line))
-        self.speed.setXRange(0, max(motion.frames - 1, 1) / FPS, padding=0.01)
+        for number, (plot, line) in enumerate(self._seam_lines):
+            if number < needed:
+                line.setValue(seams[number // len(self.plots)] / FPS)
+                line.show()
+            else:
+                line.hide()
