@@ -56,6 +56,7 @@ class Viewport(QOpenGLWidget):
         self._preview_dirty = False
         self._drag_from: QPointF | None = None
         self._drag_button = Qt.MouseButton.NoButton
+        self._drag_pans = False
         self._last_paint = time.perf_counter()
 
     # ----- data from the window
@@ -146,17 +147,18 @@ class Viewport(QOpenGLWidget):
     def mousePressEvent(self, event: QMouseEvent) -> None:
         self._drag_from = event.position()
         self._drag_button = event.button()
+        # decided at the press, so releasing Shift mid-drag does not switch to orbiting
+        self._drag_pans = event.button() == Qt.MouseButton.MiddleButton or (
+            event.button() == Qt.MouseButton.LeftButton
+            and bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier)
+        )
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         if self._drag_from is None:
             return
         delta = event.position() - self._drag_from
         self._drag_from = event.position()
-        pan = self._drag_button == Qt.MouseButton.MiddleButton or (
-            self._drag_button == Qt.MouseButton.LeftButton
-            and event.modifiers() & Qt.KeyboardModifier.ShiftModifier
-        )
-        if pan:
+        if self._drag_pans:
             self.follow_off_for_pan()
             self.camera.pan(delta.x(), delta.y(), max(self.height(), 1))
         elif self._drag_button == Qt.MouseButton.LeftButton:
