@@ -316,3 +316,29 @@ def test_parser_keeps_file_units(tmp_path):
     parsed = parse_bvh_file(path)
     np.testing.assert_allclose(parsed.offsets[2], [10, -5, 0])
     assert parsed.values.shape == (2, 12) and parsed.num_channels == 12
+
+
+def test_units_auto_reads_millimetres_and_sizes_zero_offset_files_by_their_first_frame(tmp_path):
+    scaled = SMALL
+    for old, new in (("OFFSET 0 20 0", "OFFSET 0 200 0"), ("OFFSET 0 30 0", "OFFSET 0 300 0"),
+                     ("OFFSET 10 -5 0", "OFFSET 100 -50 0"), ("OFFSET 0 -80 0", "OFFSET 0 -800 0"),
+                     ("1 90 2 ", "10 900 20 "), ("3 91 4 ", "30 910 40 ")):  # fmt: skip
+        scaled = scaled.replace(old, new)
+    millimetres = tmp_path / "mm.bvh"
+    millimetres.write_text(scaled)
+    centimetres = tmp_path / "cm.bvh"
+    centimetres.write_text(SMALL)
+    assert read_bvh(millimetres).units == "mm"
+    np.testing.assert_allclose(read_bvh(millimetres).positions, read_bvh(centimetres).positions, atol=1e-12)
+    # Every OFFSET zero, positions carried by 6-channel joints only: sized by frame 0.
+    zero = (
+        "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+        "JOINT B\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+        "End Site\n{\nOFFSET 0 0 0\n}\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.0333333\n"
+        "0 95 0 0 0 0 0 75 0 0 0 0\n"
+    )
+    path = tmp_path / "zero.bvh"
+    path.write_text(zero)
+    motion = read_bvh(path)
+    assert motion.units == "cm"
+    np.testing.assert_allclose(motion.positions[0], [[0, 0.95, 0], [0, 1.70, 0]])
