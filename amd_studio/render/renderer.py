@@ -172,7 +172,8 @@ class SkeletonRenderer:
         if motion is not None:
             pose = motion.pose_at(frame)
             contacts = motion.contacts_at(frame) if options.contacts else np.zeros(len(self._feet), bool)
-            self._skeleton.set_pose(pose, self._joint_colours(contacts), self._bone_colours(motion.segment_colour_at(frame)))
+            bone_colours = self._bone_colours(motion.segment_colour_at(frame))
+            self._skeleton.set_pose(pose, self._joint_colours(contacts), bone_colours)
         shadow_on = options.shadow and pose is not None
         if shadow_on:
             self._shadow.cast(*self._skeleton.bone_segments(), floor)

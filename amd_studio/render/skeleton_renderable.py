@@ -55,7 +55,8 @@ class SkeletonRenderable:
         parents_array = np.asarray(parents)
         self._children = np.flatnonzero(parents_array >= 0)
         self._bone_parents = parents_array[self._children]
-        names = names if names is not None else (JOINT_NAMES if len(parents) == len(JOINT_NAMES) else ("",) * len(parents))
+        if names is None:
+            names = JOINT_NAMES if len(parents) == len(JOINT_NAMES) else ("",) * len(parents)
         self.joint_radii = joint_radii(names)
         self.side_shades = side_shades(names)
         self._bone_radii = np.stack(
@@ -139,7 +140,12 @@ class SkeletonRenderable:
         return self._bone_data[:, 0:3], self._bone_data[:, 3:6], self._bone_radii.max(axis=1)
 
     def render(
-        self, view_proj: np.ndarray, eye: np.ndarray, light_dir: np.ndarray, alpha: float = 1.0, rim: float = 0.0
+        self,
+        view_proj: np.ndarray,
+        eye: np.ndarray,
+        light_dir: np.ndarray,
+        alpha: float = 1.0,
+        rim: float = 0.0,
     ) -> None:
         if not self._has_pose:
             return

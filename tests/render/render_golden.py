@@ -31,7 +31,9 @@ MAX_MEAN_DIFFERENCE = 0.5
 
 
 def front_left_camera(target_height: float = 0.8, distance: float = 2.7) -> OrbitCamera:
-    return OrbitCamera(target=[0.0, target_height, 0.0], yaw=np.radians(30.0), pitch=np.radians(12.0), distance=distance)
+    return OrbitCamera(
+        target=[0.0, target_height, 0.0], yaw=np.radians(30.0), pitch=np.radians(12.0), distance=distance
+    )
 
 
 def draw_scene(

@@ -37,8 +37,9 @@ def test_the_current_segment_colour_tints_the_bones(gl_ctx):
     palette = np.array([[0.1, 0.8, 0.2], [0.2, 0.3, 0.95]])
     segments = np.array([0, 1])
     empty = draw_scene(gl_ctx, None, camera)
-    green = draw_scene(gl_ctx, joints, camera, frame=0.0, segment_index=segments, palette=palette, contacts=False)
-    blue = draw_scene(gl_ctx, joints, camera, frame=1.0, segment_index=segments, palette=palette, contacts=False)
+    coloured = dict(segment_index=segments, palette=palette, contacts=False)
+    green = draw_scene(gl_ctx, joints, camera, frame=0.0, **coloured)
+    blue = draw_scene(gl_ctx, joints, camera, frame=1.0, **coloured)
     body = changed_pixels(green, empty)
     r, g, b = mean_colour(green, body)
     assert g > r + 20 and g > b + 20
@@ -49,8 +50,12 @@ def test_the_current_segment_colour_tints_the_bones(gl_ctx):
 def test_between_two_frames_the_display_is_the_interpolated_pose(gl_ctx):
     camera = front_left_camera()
     a, b = t_pose(), walking_pose()
-    halfway = draw_scene(gl_ctx, np.stack([a, b]), camera, frame=0.25, contact_flags=np.zeros((2, 4), bool), root_path=False)
-    blended = draw_scene(gl_ctx, (0.75 * a + 0.25 * b)[None], camera, contact_flags=NO_CONTACTS, root_path=False)
+    halfway = draw_scene(
+        gl_ctx, np.stack([a, b]), camera, frame=0.25, contact_flags=np.zeros((2, 4), bool), root_path=False
+    )
+    blended = draw_scene(
+        gl_ctx, (0.75 * a + 0.25 * b)[None], camera, contact_flags=NO_CONTACTS, root_path=False
+    )
     start = draw_scene(gl_ctx, a[None], camera, contact_flags=NO_CONTACTS, root_path=False)
     assert changed_pixels(halfway, blended, threshold=2).sum() == 0
     assert changed_pixels(halfway, start).sum() > 50
