@@ -7,6 +7,7 @@ nccl on CUDA, and the model is wrapped in DistributedDataParallel.
 
 from __future__ import annotations
 
+import hashlib
 import os
 from dataclasses import dataclass
 
@@ -99,3 +100,22 @@ def broadcast_model(model: torch.nn.Module, group: ProcessGroup) -> None:
     with torch.no_grad():
         for tensor in list(model.parameters()) + list(model.buffers()):
             dist.broadcast(tensor.data, src=0)
+
+
+def weights_digest(model: torch.nn.Module) -> str:
+    """sha256 of every parameter and buffer, to compare replicas."""
+    digest = hashlib.sha256()
+    for name, tensor in sorted(model.state_dict().items()):
+        digest.update(name.encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return digest.hexdigest()
+
+
+def replica_digests(model: torch.nn.Module, group: ProcessGroup) -> list[str]:
+    """Every rank's weights digest (all ranks must call it); one entry in a single process."""
+    mine = weights_digest(model)
+    if not group.distributed:
+        return [mine]
+    gathered: list[str | None] = [None] * group.world_size
+    dist.all_gather_object(gathered, mine)
+    return [str(d) for d in gathered]

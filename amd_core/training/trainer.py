@@ -23,7 +23,7 @@ import torch
 
 from amd_core.diffusion.losses import LossWeights, training_losses
 from amd_core.diffusion.schedule import GaussianSchedule
-from amd_core.errors import InvalidInputError
+from amd_core.errors import AmdError, InvalidInputError
 from amd_core.model.config import DenoiserConfig
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.text.factory import make_text_encoder
@@ -50,6 +50,7 @@ class TrainingSummary:
     history: dict[str, list] = field(default_factory=dict)
     duration_metrics: dict[str, float] | None = None
     exported: Path | None = None
+    weights_digest: str = ""
 
 
 def model_config_for(config: TrainingConfig, text_dim: int) -> DenoiserConfig:
@@ -220,6 +221,11 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         progress.close()
     elapsed = time.perf_counter() - started
     save()
+    digests = dist_tools.replica_digests(model, group)
+    if len(set(digests)) != 1:
+        raise AmdError(
+            f"the {group.world_size} training processes ended with different weights: the "
+            "data-parallel group lost sync (mixed torch versions or devices?); resume on one process")
 
     summary = TrainingSummary(
         steps=step,
@@ -228,6 +234,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         val_loss=history["val"][-1][1] if history["val"] else None,
         steps_per_second=(step - first_step) / elapsed if step > first_step and elapsed > 0 else math.nan,
         history=history,
+        weights_digest=digests[group.rank],
     )
     if export and group.is_main:
         from amd_core.training.export import export_trained
