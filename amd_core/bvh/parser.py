@@ -70,7 +70,7 @@ class _Lines:
         raise FileFormatError(
             self.path,
             f"the file ends early: expected {expecting}; it may be truncated",
-            line=len(self._lines),
+            line=max(len(self._lines), 1),
         )
 
     def error(self, problem: str) -> FileFormatError:
@@ -98,6 +98,8 @@ def parse_bvh_bytes(raw: bytes, path: str | Path = "<string>") -> ParsedBvh:
     path = Path(path)
     if raw.startswith(b"\xef\xbb\xbf"):
         raw = raw[3:]  # a UTF-8 byte order mark
+    if not raw.strip():
+        raise FileFormatError(path, "the file is empty", line=1)
     motion_start = _motion_data_start(raw)
     header = raw[:motion_start]
     try:
