@@ -83,6 +83,7 @@ class SkeletonRenderer:
             self._release_gl()  # a shader that fails to build must not strand the others
             raise
         self._motion: DisplayMotion | None = None
+        self._shown: tuple | None = None  # (motion, frame, contacts shown) of the uploaded pose
         self._preview: DisplayMotion | None = None
         self._preview_start = 0
         self._released = False
@@ -171,9 +172,13 @@ class SkeletonRenderer:
         pose = None
         if motion is not None:
             pose = motion.pose_at(frame)
-            contacts = motion.contacts_at(frame) if options.contacts else np.zeros(len(self._feet), bool)
-            bone_colours = self._bone_colours(motion.segment_colour_at(frame))
-            self._skeleton.set_pose(pose, self._joint_colours(contacts), bone_colours)
+            # A paused playhead redraws the same pose: skip rebuilding and re-uploading it.
+            shown = (motion, float(frame), options.contacts)
+            if shown != self._shown:
+                contacts = motion.contacts_at(frame) if options.contacts else np.zeros(len(self._feet), bool)
+                bone_colours = self._bone_colours(motion.segment_colour_at(frame))
+                self._skeleton.set_pose(pose, self._joint_colours(contacts), bone_colours)
+                self._shown = shown
         shadow_on = options.shadow and pose is not None
         if shadow_on:
             self._shadow.cast(*self._skeleton.bone_segments(), floor)
