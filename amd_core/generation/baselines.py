@@ -113,7 +113,7 @@ def _fill_seam(generator: Generator, first: SegmentResult, second: SegmentResult
     known[0, seam - half - start : seam + half - start] = False
     text = generator.embed([joint_prompt([first.prompt, second.prompt])])
     cond = DenoiserCondition.create(text, span)
-    for item in generator._sample(cond, seed, second.segment_index, Inpaint(known, crop)):
+    for item in generator.sample_features(cond, seed, second.segment_index, Inpaint(known, crop)):
         if isinstance(item, Progress):
             yield item
         else:

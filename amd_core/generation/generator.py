@@ -134,7 +134,7 @@ class Generator:
 
     # -- sampling -----------------------------------------------------------------------------
 
-    def _sample(
+    def sample_features(
         self,
         cond: DenoiserCondition,
         seed: int,
@@ -167,7 +167,7 @@ class Generator:
             frames = duration.frames
         self._check_frames(frames)
         cond = self.condition(request.prompt, frames, previous)
-        for item in self._sample(cond, request.seed, index):
+        for item in self.sample_features(cond, request.seed, index):
             if isinstance(item, Progress):
                 yield item
             else:

@@ -68,7 +68,6 @@ def assemble_batch(
     with_past = torch.from_numpy(has_past)
     if bool(with_past.any()):
         prev_text[with_past] = embeddings[torch.from_numpy(prev_rows[has_past])]
-    # A batch without any past still needs one (fully masked) past frame so shapes stay fixed per P.
     cond = DenoiserCondition(
         text=text,
         prev_text=prev_text,

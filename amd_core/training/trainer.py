@@ -23,7 +23,7 @@ import torch
 
 from amd_core.diffusion.losses import LossWeights, training_losses
 from amd_core.diffusion.schedule import GaussianSchedule
-from amd_core.errors import AmdError, InvalidInputError
+from amd_core.errors import AmdError, CheckpointError, InvalidInputError
 from amd_core.model.config import DenoiserConfig
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.text.factory import make_text_encoder
@@ -148,6 +148,11 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     step = 0
     if resume:
         state = load_state(out_dir, group.rank)
+        saved_model = state.settings.get("model")
+        if saved_model is not None and saved_model != model_config.to_dict():
+            raise CheckpointError(
+                f"the state in {out_dir} was trained with another architecture ({saved_model}); "
+                "resume with the config it was started with, or train into a new --out folder")
         model.load_state_dict(state.model)
         if ema is not None:
             ema.load_state_dict(state.ema if state.ema is not None else state.model)

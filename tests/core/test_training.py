@@ -180,3 +180,12 @@ def test_text_embeddings_are_computed_once_and_read_back(tmp_path, monkeypatch):
     again = cached_text_embeddings(encoder, reversed(CAPTIONS), tmp_path)
     assert again.captions == first.captions
     assert torch.equal(again.embeddings, first.embeddings)
+
+
+def test_resume_with_another_architecture_is_refused(dataset, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert run_train("--data", str(dataset), "--out", str(out), "--config", str(tiny_config(tmp_path)),
+                     "--steps", "1") == 0
+    wider = tiny_config(tmp_path, model=TINY_MODEL | {"latent_dim": 64})
+    assert run_train("--data", str(dataset), "--out", str(out), "--config", str(wider), "--resume") == 2
+    assert "another architecture" in capsys.readouterr().err
