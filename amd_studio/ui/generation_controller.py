@@ -8,6 +8,7 @@ undo brings the previous take back; statuses are live information and are not un
 from __future__ import annotations
 
 import secrets
+import time
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
@@ -18,7 +19,10 @@ from amd_core.generation.requests import SegmentResult
 from amd_core.timeline import SegmentState, Status, Take
 from amd_studio.ui.generation_plan import GenerationPlan, plan_generation
 from amd_studio.ui.undo import TimelineEditor
-from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, WorkerThread
+from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
+
+
+PREVIEW_INTERVAL = 0.05  # seconds between two live previews
 
 
 class GenerationController(QObject):
@@ -37,6 +41,8 @@ class GenerationController(QObject):
         self.editor = editor
         self.holder = holder
         self._job: WorkerThread | None = None
+        self._prediction: WorkerThread | None = None
+        self._last_preview = 0.0
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
         self._any_finished = False
@@ -70,7 +76,41 @@ class GenerationController(QObject):
         if self._job is not None:
             raise InvalidInputError("a generation is already running: cancel it (Esc) or wait for it")
         plan = plan_generation(self.editor.timeline, indices, seeds)
+        self._stop_prediction()  # generation predicts what it needs itself
         self._run(plan)
+
+    # ----- duration predictions for "auto" blocks
+    def predict_durations(self) -> None:
+        """Predict the length of every "auto" segment that lacks one, on the worker thread."""
+        if self._job is not None or self._prediction is not None:
+            return
+        items = [(s.id, s.prompt) for s in self.editor.timeline.segments
+                 if s.frames is None and s.predicted_frames is None and s.take is None]
+        if not items:
+            return
+        worker = PredictionWorker(self.holder, items)
+        worker.model_ready.connect(self.model_ready)
+        worker.predicted.connect(self._on_predicted)
+        worker.finished.connect(self._on_prediction_done)
+        self._prediction = WorkerThread(worker)
+        self._prediction.start()
+
+    def _on_predicted(self, segment_id: str, prompt: str, frames: int, distribution) -> None:
+        index = self._index(segment_id)
+        if index is None:
+            return
+        segment = self.editor.timeline[index]
+        if segment.prompt == prompt and segment.frames is None and segment.predicted_frames is None:
+            self.editor.timeline.set_prediction(index, frames, distribution)
+
+    def _on_prediction_done(self, _cancelled: bool) -> None:
+        self._stop_prediction()
+
+    def _stop_prediction(self) -> None:
+        job, self._prediction = self._prediction, None
+        if job is not None:
+            job.stop()
+            job.worker.deleteLater()
 
     def _run(self, plan: GenerationPlan) -> None:
         timeline = self.editor.timeline
@@ -100,6 +140,7 @@ class GenerationController(QObject):
 
     def shutdown(self) -> None:
         """Stop any job and join its thread (closing the window, or the end of a test)."""
+        self._stop_prediction()
         if self._job is not None:
             self._job.stop()
             self._on_job_done(True)
@@ -123,7 +164,11 @@ class GenerationController(QObject):
             return
         timeline = self.editor.timeline
         timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
-        self.preview.emit(joints, timeline.start_frames()[index])
+        # A software-rendered view costs tens of ms a frame: show at most 20 previews a second.
+        now = time.perf_counter()
+        if now - self._last_preview >= PREVIEW_INTERVAL or step == total:
+            self._last_preview = now
+            self.preview.emit(joints, timeline.start_frames()[index])
 
     def _on_finished(self, segment_id: str, result: SegmentResult) -> None:
         index = self._index(segment_id)

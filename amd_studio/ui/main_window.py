@@ -59,6 +59,7 @@ class MainWindow(QMainWindow):
         self.generation = GenerationController(self.editor, holder, self)
         self.motion: TimelineMotion = build_motion(timeline)
         self._shown_motion_key: tuple | None = None
+        self._plots_stale = False
         self._connected_timeline: Timeline | None = None
 
         self.viewport = Viewport()
@@ -266,6 +267,11 @@ class MainWindow(QMainWindow):
         self._motion_timer.setSingleShot(True)
         self._motion_timer.setInterval(0)
         self._motion_timer.timeout.connect(self.refresh_motion)
+        # predictions for "auto" blocks once the user pauses editing
+        self._prediction_timer = QTimer(self)
+        self._prediction_timer.setSingleShot(True)
+        self._prediction_timer.setInterval(300)
+        self._prediction_timer.timeout.connect(self.generation.predict_durations)
 
     def _bind_timeline(self) -> None:
         if self._connected_timeline is not None:
@@ -273,6 +279,7 @@ class MainWindow(QMainWindow):
         self._connected_timeline = self.editor.timeline
         self._connected_timeline.changed.connect(self._on_timeline_changed)
         self.refresh_motion(force=True)
+        self._prediction_timer.start()
 
     def set_timeline(self, timeline: Timeline) -> None:
         """Replace the document (open, new, recover): views follow, history starts afresh."""
@@ -289,6 +296,8 @@ class MainWindow(QMainWindow):
     def _on_timeline_changed(self) -> None:
         # Decoding happens once per event-loop turn however many edits arrived meanwhile.
         self._motion_timer.start()
+        if not self.generation.busy:
+            self._prediction_timer.start()
 
     def _motion_key(self) -> tuple:
         # The motion depends only on the active takes and the blocks' lengths, not on
@@ -306,7 +315,10 @@ class MainWindow(QMainWindow):
         self.playback.set_length(motion.frames)
         self._update_loop_span()
         self.viewport.set_motion(motion)
-        self.plots.set_motion(motion)
+        if self.generation.busy:
+            self._plots_stale = True  # redrawn once the job ends: plots are slow to rebuild
+        else:
+            self.plots.set_motion(motion)
         self._on_position(self.playback.position)
 
     def _on_position(self, frame: float) -> None:
@@ -338,7 +350,11 @@ class MainWindow(QMainWindow):
             self.stall_meter.start()
             self.stall_label.setText("generating…")
         else:
+            self._prediction_timer.start()
             self.longest_stall = self.stall_meter.stop()
+            if self._plots_stale:
+                self._plots_stale = False
+                self.plots.set_motion(self.motion)
             self.stall_label.setText(f"longest GUI stall while generating: {1000 * self.longest_stall:.0f} ms")
 
     def _on_clean_changed(self, _clean: bool) -> None:

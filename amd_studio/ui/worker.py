@@ -164,6 +164,49 @@ class GenerationWorker(QObject):
         return None
 
 
+class PredictionWorker(QObject):
+    """Asks the duration predictor for the length of "auto" segments, so blocks show it early."""
+
+    model_ready = Signal(object)
+    predicted = Signal(str, str, int, object)  # segment id, prompt, frames, [(frames, p), ...]
+    finished = Signal(bool)
+
+    def __init__(self, holder: GeneratorHolder, items: list[tuple[str, str]]):
+        super().__init__()
+        self._holder = holder
+        self._items = items
+        self._cancel = threading.Event()
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+    @Slot()
+    def run(self) -> None:
+        try:
+            self._run()
+        finally:
+            self.finished.emit(self._cancel.is_set())
+
+    def _run(self) -> None:
+        from amd_core.duration.model import CLASS_FRAMES
+
+        try:
+            loaded = self._holder.get()
+        except Exception:  # noqa: BLE001 - Generate reports a model that does not load
+            return
+        self.model_ready.emit(loaded)
+        generator = loaded.generator
+        for segment_id, prompt in self._items:
+            if self._cancel.is_set():
+                return
+            try:
+                estimate = generator.predict_duration(prompt)
+            except AmdError:
+                continue  # no duration predictor: the block keeps its default length
+            distribution = list(zip(CLASS_FRAMES.tolist(), np.asarray(estimate.probabilities).tolist()))
+            self.predicted.emit(segment_id, prompt, int(estimate.frames), distribution)
+
+
 def _placed_preview(prefix: np.ndarray, preview: np.ndarray) -> np.ndarray:
     """The preview's joints where they will play: decoded after everything before them."""
     rows = preview.shape[0]
@@ -175,7 +218,7 @@ def _placed_preview(prefix: np.ndarray, preview: np.ndarray) -> np.ndarray:
 class WorkerThread:
     """A QThread running one worker; `stop()` cancels and joins (never leaves a thread alive)."""
 
-    def __init__(self, worker: GenerationWorker, parent: QObject | None = None):
+    def __init__(self, worker: GenerationWorker | PredictionWorker, parent: QObject | None = None):
         self.worker = worker
         self.thread = QThread(parent)
         self.thread.setObjectName("generation")

@@ -43,7 +43,7 @@ def run(window, qtbot, action: str) -> None:
 
 def held(window, index: int) -> SegmentResult:
     take = window.editor.timeline[index].take
-    return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features)
+    return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features.copy())
 
 
 def regenerate_directly(loaded_model, prompt: str, frames: int, seed: int, previous, index: int) -> np.ndarray:
@@ -151,6 +151,23 @@ def test_cancel_stops_within_a_step_and_leaves_nothing_half_done(make_studio, qt
     assert window.viewport._preview is None
     assert not window.actions_by_name["cancel"].isEnabled()
     assert window.undo_stack.count() == 0  # nothing to undo: nothing changed
+
+
+def test_auto_segments_show_the_predicted_duration_before_generating(make_studio, qtbot, loaded_model):
+    window = make_studio(three_prompts())
+    timeline = window.editor.timeline
+    qtbot.waitUntil(lambda: timeline[2].predicted_frames is not None, timeout=GENERATION_TIMEOUT_MS)
+    expected = loaded_model.generator.predict_duration("then waves the right hand").frames
+    assert timeline[2].predicted_frames == expected == timeline[2].display_frames
+    assert timeline[0].predicted_frames is None  # a fixed length is not predicted
+    window.selection.select(2)
+    assert window.inspector.predicted.text().startswith(f"{expected} frames")
+    assert len(window.inspector.chart.distribution) == 41
+    # a new prompt asks again
+    window.editor.set_prompt(2, "then jumps high")
+    assert timeline[2].predicted_frames is None
+    qtbot.waitUntil(lambda: timeline[2].predicted_frames is not None, timeout=GENERATION_TIMEOUT_MS)
+    assert timeline[2].predicted_frames == loaded_model.generator.predict_duration("then jumps high").frames
 
 
 def test_save_and_reopen_gives_the_identical_project(generated, make_studio, tmp_path):
