@@ -31,12 +31,13 @@ def _table(title: str, header: tuple[str, ...], rows: list[tuple]) -> None:
 
 def bench_read_bandai(data: Path) -> None:
     files = sorted((data / "bandai").glob("*/data/*.bvh"))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     frames = sum(read_bvh(path).num_frames for path in files)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     megabytes = sum(p.stat().st_size for p in files) / 1e6
-    _table("Reading every Bandai-Namco clip", ("files", "frames", "MB", "seconds", "ms per file"),
-           [(len(files), frames, f"{megabytes:.0f}", f"{seconds:.2f}", f"{1000 * seconds / len(files):.1f}")])
+    _table("Reading every Bandai-Namco clip", ("files", "frames", "MB", "wall s", "CPU s", "ms per file"),
+           [(len(files), frames, f"{megabytes:.0f}", f"{seconds:.2f}", f"{cpu:.2f}",
+             f"{1000 * seconds / len(files):.1f}")])
 
 
 def bench_read_long(data: Path, frames: int, folder: Path) -> None:
@@ -49,9 +50,12 @@ def bench_read_long(data: Path, frames: int, folder: Path) -> None:
     header = header.replace(header[header.index("Frames:"):], f"Frames: {frames}\n")
     path = folder / "long.bvh"
     path.write_text(header + "Frame Time:" + frame_time + "\n" + "\n".join(repeated) + "\n")
-    best = min(_timed(lambda: read_bvh(path)) for _ in range(3))
-    _table("Reading one long file (22 joints x 6 channels)", ("frames", "MB", "seconds (best of 3)"),
-           [(frames, f"{path.stat().st_size / 1e6:.1f}", f"{best:.2f}")])
+    timings = [_timed(lambda: read_bvh(path)) for _ in range(3)]
+    cpu = time.process_time()
+    read_bvh(path)
+    cpu = time.process_time() - cpu
+    _table("Reading one long file (22 joints x 6 channels)", ("frames", "MB", "wall s (best of 3)", "CPU s"),
+           [(frames, f"{path.stat().st_size / 1e6:.1f}", f"{min(timings):.2f}", f"{cpu:.2f}")])
 
 
 def bench_write(data: Path, folder: Path) -> None:
@@ -78,6 +82,8 @@ def _timed(function) -> float:
 
 
 def main() -> None:
+    # CPU seconds are printed beside wall seconds: on a shared machine the wall clock also
+    # counts other programs' time.
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA)
     parser.add_argument("--frames", type=int, default=30000)

@@ -21,8 +21,6 @@ ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 KNOWN_CHANNELS = POSITION_CHANNELS + ROTATION_CHANNELS
 _CHANNEL_BY_LOWER = {name.lower(): name for name in KNOWN_CHANNELS}
 
-_IS_WHITESPACE = np.zeros(256, dtype=bool)
-_IS_WHITESPACE[[ord(c) for c in " \t\r\n\v\f"]] = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,12 +329,16 @@ def _tokens_per_line(data: bytes, first_line: int) -> tuple[np.ndarray, np.ndarr
     if not data:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     buffer = np.frombuffer(data, dtype=np.uint8)
-    is_space = _IS_WHITESPACE[buffer]
-    starts = ~is_space
-    starts[1:] &= is_space[:-1]  # a token starts where non-space follows space
+    # Bytes up to the space are separators: whitespace, and control bytes that the number
+    # parser rejects afterwards anyway. A token starts where a printable byte follows one.
+    printable = buffer > 32
+    starts = np.flatnonzero(printable[1:] > printable[:-1]) + 1
+    if printable[0]:
+        starts = np.concatenate([[0], starts])
     newlines = np.flatnonzero(buffer == ord("\n"))
-    line_of_token = np.searchsorted(newlines, np.flatnonzero(starts))
-    per_line = np.bincount(line_of_token, minlength=len(newlines) + 1)
+    # Tokens before each line's end, by bisection of the (sorted) token starts: one query per line.
+    ends = np.searchsorted(starts, np.append(newlines, len(buffer)))
+    per_line = np.diff(ends, prepend=0)
     nonblank = np.flatnonzero(per_line)
     return per_line[nonblank], nonblank + first_line
 

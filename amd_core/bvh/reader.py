@@ -187,18 +187,19 @@ def forward_kinematics(
     over joints (vectorised over frames) suffices. Unlike `amd_core.skeleton.forward_kinematics`
     the translations vary per frame: BVH joints with position channels move.
     """
-    positions = np.empty(local_translations.shape)
-    global_rotations = np.empty(local_rotations.shape)
+    # Per-joint contiguous (F, 4) and (F, 3) arrays: slicing (F, J, 4) by joint would stride.
+    rotations: list[np.ndarray] = []
+    positions: list[np.ndarray] = []
     for joint, parent in enumerate(parents):
+        local_rotation = np.ascontiguousarray(local_rotations[:, joint])
+        local_translation = np.ascontiguousarray(local_translations[:, joint])
         if parent < 0:
-            global_rotations[:, joint] = local_rotations[:, joint]
-            positions[:, joint] = local_translations[:, joint]
+            rotations.append(local_rotation)
+            positions.append(local_translation)
         else:
-            global_rotations[:, joint] = qmul(global_rotations[:, parent], local_rotations[:, joint])
-            positions[:, joint] = positions[:, parent] + qrot(
-                global_rotations[:, parent], local_translations[:, joint]
-            )
-    return positions, global_rotations
+            rotations.append(qmul(rotations[parent], local_rotation))
+            positions.append(positions[parent] + qrot(rotations[parent], local_translation))
+    return np.stack(positions, axis=1), np.stack(rotations, axis=1)
 
 
 def _end_site_positions(
