@@ -72,32 +72,47 @@ def smpl_offsets(joints: np.ndarray, lengths: np.ndarray | None = None) -> np.nd
 
 
 def solve_local_rotations(joints: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Local rotations (F, 22, 4) w,x,y,z, sign-continuous over time, for BVH joints 0..21."""
+    """Local rotations (F, 22, 4) w,x,y,z, sign-continuous over time, for BVH joints 0..21.
+
+    Each bone is aimed from where the file's kinematics put its joint (`placed`) at the
+    child's true position, so when the motion's bones are not exactly the offsets' lengths
+    (generated motion drifts by millimetres) the error stays local instead of piling up
+    along the chain; for a rigid motion `placed` is the joints themselves.
+    """
     joints = np.asarray(joints, dtype=np.float64)
     frames = joints.shape[0]
     world = np.zeros((frames, NUM_JOINTS, 4))
     local = np.zeros((frames, NUM_JOINTS, 4))
+    placed = np.zeros_like(joints)
+    placed[:, 0] = joints[:, 0]
     identity = np.zeros((frames, 4))
     identity[:, 0] = 1.0
     for joint, parent in enumerate(PARENTS):
         parent_world = identity if parent < 0 else world[:, parent]
         children = CHILDREN[joint]
         if joint in BRANCHES:
-            posed = joints[:, list(children)] - joints[:, joint : joint + 1]
+            posed = joints[:, list(children)] - placed[:, joint : joint + 1]
             world[:, joint] = _matrix_to_quat(_kabsch(offsets[list(children)], posed))
         elif joint in LEAVES:
             world[:, joint] = parent_world  # nothing hangs below: keep the parent's frame
         else:
-            world[:, joint] = _single_child_rotation(joints, offsets, joint, children[0], parent_world)
+            world[:, joint] = _single_child_rotation(joints, placed, offsets, joint, children[0], parent_world)
+        for child in children:
+            placed[:, child] = placed[:, joint] + qrot(world[:, joint], np.broadcast_to(offsets[child], (frames, 3)))
         local[:, joint] = qmul(qinv(parent_world), world[:, joint])
     return qfix(local / np.linalg.norm(local, axis=-1, keepdims=True))
 
 
 def _single_child_rotation(
-    joints: np.ndarray, offsets: np.ndarray, joint: int, child: int, parent_world: np.ndarray
+    joints: np.ndarray,
+    placed: np.ndarray,
+    offsets: np.ndarray,
+    joint: int,
+    child: int,
+    parent_world: np.ndarray,
 ) -> np.ndarray:
-    """World rotation pointing offsets[child] along the posed bone, twisted as the cues say."""
-    bone = joints[:, child] - joints[:, joint]
+    """World rotation pointing offsets[child] at the child, twisted as the cues say."""
+    bone = joints[:, child] - placed[:, joint]
     axis = bone / np.linalg.norm(bone, axis=-1, keepdims=True)
     rest = np.broadcast_to(offsets[child], bone.shape)
     guess = qmul(_rotation_between(qrot(parent_world, rest), axis), parent_world)

@@ -248,6 +248,17 @@ def test_arm_circling_overhead_keeps_the_elbows_twist():
     np.testing.assert_allclose(forward_kinematics(PARENTS, smpl_offsets(joints), solved, joints[:, 0]), joints, atol=1e-9)
 
 
+def test_jittery_bones_stay_close_instead_of_piling_up(tmp_path, reference_joints):
+    # Generated motion does not keep its bone lengths exactly. BVH bones are rigid, so each
+    # joint is aimed from where the file puts its parent: the error stays about the jitter
+    # (2 mm per joint here) rather than growing towards the hands and feet.
+    jittery = reference_joints + np.random.default_rng(0).normal(scale=0.002, size=reference_joints.shape)
+    _, positions, _ = _read_smpl(write_bvh(tmp_path / "clip.bvh", jittery))
+    error = np.linalg.norm(positions - jittery, axis=-1)
+    assert error.mean() < 0.003
+    assert error[:, [20, 21, 10, 11]].mean() < 0.004  # wrists and toes, ends of the chains
+
+
 def test_motion_skeleton_keeps_a_foreign_skeletons_bones(tmp_path, shared_data):
     # Bandai joints straight from the capture (its own bone lengths, 30 fps) round-trip too
     # when the file takes the motion's own bone lengths.
