@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from amd_core.data import bandai
+from amd_core.data import bandai, deepmimic
 from amd_core.data.captions import captions_for_clip, clip_seed
 from amd_core.data.clips import TARGET_FPS, SourceClip
 from amd_core.data.pairs import Pair, Segment, write_pairs
@@ -43,7 +43,7 @@ from amd_core.data.splits import SPLIT_NAMES, split_clips
 from amd_core.data.statistics import mean_and_std
 from amd_core.data.transitions import BLEND_FRAMES, join
 from amd_core.data.windows import MAX_FRAMES, MIN_FRAMES, REPETITIVE_CONTENTS, window_chain
-from amd_core.errors import InvalidInputError
+from amd_core.errors import AmdError, FileFormatError, InvalidInputError
 from amd_core.features import canonical_joints_to_features, canonicalize_joints, features_to_joints
 
 BUILDER_VERSION = 1
@@ -65,6 +65,7 @@ class SourceKind:
 
 SOURCES: dict[str, SourceKind] = {
     "bandai": SourceKind(bandai.find_clips, bandai.load_joints, bandai.LICENCE, bandai.ATTRIBUTION),
+    "deepmimic": SourceKind(deepmimic.find_clips, deepmimic.load_joints, deepmimic.LICENCE, deepmimic.ATTRIBUTION),
 }
 
 
@@ -138,14 +139,42 @@ def convert(name: str, joints: np.ndarray) -> ConvertedMotion:
     return ConvertedMotion(name, canonical, features, decoded)
 
 
-def _convert_clip(job: tuple[str, SourceClip]) -> ConvertedMotion:
+@dataclass(frozen=True)
+class _Failure:
+    """A user-facing error raised in a worker, sent back as plain values: FileFormatError's
+    constructor takes (path, problem), so the pool could not unpickle the error itself (and
+    would wait forever for a result)."""
+
+    path: str | None
+    problem: str
+    line: int | None
+
+    @classmethod
+    def of(cls, error: AmdError) -> "_Failure":
+        if isinstance(error, FileFormatError):
+            return cls(error.path, error.problem, error.line)
+        return cls(None, str(error), None)
+
+    def error(self) -> AmdError:
+        if self.path is None:
+            return InvalidInputError(self.problem)
+        return FileFormatError(self.path, self.problem, self.line)
+
+
+def _convert_clip(job: tuple[str, SourceClip]) -> ConvertedMotion | _Failure:
     kind, clip = job
-    return convert(clip.name, SOURCES[kind].load(clip))
+    try:
+        return convert(clip.name, SOURCES[kind].load(clip))
+    except AmdError as error:
+        return _Failure.of(error)
 
 
-def _convert_joined(job: tuple[str, np.ndarray]) -> ConvertedMotion:
+def _convert_joined(job: tuple[str, np.ndarray]) -> ConvertedMotion | _Failure:
     name, joints = job
-    return convert(name, joints)
+    try:
+        return convert(name, joints)
+    except AmdError as error:
+        return _Failure.of(error)
 
 
 def _rng(seed: int, purpose: str, name: str) -> np.random.Generator:
@@ -188,10 +217,14 @@ def _map(function, jobs: list, pool, description: str, progress: bool):
     """Results of `function` over `jobs`, in job order (so output never depends on timing)."""
     bar = tqdm(total=len(jobs), desc=description, unit="motion", disable=not progress, dynamic_ncols=True)
     results = map(function, jobs) if pool is None else pool.imap(function, jobs, chunksize=4)
-    for result in results:
-        yield result
-        bar.update()
-    bar.close()
+    try:
+        for result in results:
+            if isinstance(result, _Failure):
+                raise result.error()
+            yield result
+            bar.update()
+    finally:
+        bar.close()
 
 
 def _window_pairs(clip: SourceClip, motion: ConvertedMotion, captions: list[str], split: str, seed: int) -> list[Pair]:

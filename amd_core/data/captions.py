@@ -135,6 +135,59 @@ CONTENT_PHRASES: dict[str, tuple[str, ...]] = {
         "raises the right hand", "lifts the right arm up", "puts the right hand up", "raises the right arm over the head",
         "lifts the right hand high", "puts up the right hand",
     ),
+    # DeepMimic's clips (checked on the data: the kick is with the right leg, the punch with the right fist).
+    "deepmimic-walk": (
+        "walks forward", "strolls ahead", "walks straight ahead", "takes a walk forward", "paces forward",
+    ),
+    "deepmimic-run": ("runs forward", "runs straight ahead", "sprints forward", "breaks into a run", "runs at a steady pace"),
+    "deepmimic-jog": ("jogs forward", "jogs straight ahead", "goes for a jog", "jogs at an easy pace", "trots forward"),
+    "deepmimic-stealthy-walk": (
+        "sneaks forward", "walks stealthily", "creeps ahead on tiptoe", "tiptoes forward quietly",
+        "sneaks ahead crouching low",
+    ),
+    "deepmimic-zombie-walk": (
+        "walks like a zombie", "shuffles forward like a zombie", "lurches ahead with the arms held out",
+        "staggers forward like a zombie", "shambles forward with stiff arms out in front",
+    ),
+    "deepmimic-crawl": (
+        "crawls forward", "crawls on hands and knees", "crawls ahead on all fours", "moves forward on all fours",
+        "crawls along the floor",
+    ),
+    "deepmimic-jump": ("jumps forward", "leaps forward", "jumps ahead with both feet", "makes a jump forward", "hops forward with both feet"),
+    "deepmimic-kick": (
+        "kicks with the right leg", "kicks forward with the right foot", "throws a kick with the right leg",
+        "swings the right leg in a high kick", "performs a right kick",
+    ),
+    "deepmimic-spinkick": (
+        "does a spinning kick", "spins around and kicks", "performs a spin kick", "turns around with a high kick",
+        "kicks while spinning around",
+    ),
+    "deepmimic-punch": (
+        "punches with the right fist", "throws a right punch", "steps in and punches", "punches forward with the right hand",
+        "strikes with the right fist",
+    ),
+    "deepmimic-backflip": ("does a backflip", "flips backward", "performs a back flip", "jumps and flips over backward", "does a backward somersault"),
+    "deepmimic-sideflip": ("does a side flip", "flips sideways", "performs a sideways flip", "jumps and flips over to the side", "does a sideways somersault"),
+    "deepmimic-cartwheel": (
+        "does a cartwheel", "turns a cartwheel", "cartwheels to the side", "performs a cartwheel on both hands",
+        "does a cartwheel and lands on the feet",
+    ),
+    "deepmimic-roll": (
+        "rolls forward on the ground", "does a forward roll", "dives into a roll", "tumbles forward and gets back up",
+        "performs a shoulder roll",
+    ),
+    "deepmimic-spin": ("spins around", "turns around in a full circle", "twirls around", "spins on the spot", "turns a full circle"),
+    "deepmimic-dance-a": ("dances", "performs a dance routine", "dances to the music", "moves to the rhythm in a dance", "dances with the arms up"),
+    "deepmimic-dance-b": ("dances", "performs a dance routine", "dances to the music", "grooves to the beat", "dances in place"),
+    "deepmimic-dance-spin": ("dances and spins", "twirls in a dance", "spins around while dancing", "dances with a spin", "performs a spinning dance move"),
+    "deepmimic-getup-facedown": (
+        "gets up from lying face down", "stands up from the floor", "pushes up off the ground and stands",
+        "rises from lying on the stomach", "gets back on the feet from the floor",
+    ),
+    "deepmimic-getup-faceup": (
+        "gets up from lying on the back", "stands up from the floor", "sits up and rises to the feet",
+        "rises from lying face up", "gets back on the feet from the floor",
+    ),
 }
 
 # How the motion is performed: adverbials follow the verb phrase, adjectives describe the subject.

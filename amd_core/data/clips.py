@@ -23,25 +23,33 @@ class SourceClip:
     source: str  # which dataset it comes from ("bandai-1", "deepmimic")
 
 
-def resample_positions(positions: np.ndarray, source_fps: float, target_fps: float = TARGET_FPS) -> np.ndarray:
-    """Joint positions (F, J, 3) at `source_fps` -> (F', J, 3) at `target_fps`, linearly interpolated.
+def resample_at_times(positions: np.ndarray, times: np.ndarray, target_fps: float = TARGET_FPS) -> np.ndarray:
+    """Joint positions (F, J, 3) sampled at increasing `times` (seconds) -> (F', J, 3) at `target_fps`.
 
-    Output frame k is at time k / target_fps; the last one is the latest that does not pass the
-    clip's end, so no frame is extrapolated. Positions (not rotations) are interpolated: the
-    HumanML3D pipeline retargets afterwards, which restores any bone length a blend shortens.
+    Output frame k is at time times[0] + k / target_fps, linearly interpolated; the last is the
+    latest that does not pass the clip's end, so nothing is extrapolated. Positions (not
+    rotations) are interpolated: the HumanML3D pipeline retargets afterwards, which restores
+    any bone length a blend shortens.
     """
     positions = np.asarray(positions, dtype=np.float64)
+    times = np.asarray(times, dtype=np.float64)
     if positions.ndim != 3 or positions.shape[-1] != 3:
         raise InvalidInputError(f"positions must have shape (frames, joints, 3), got {positions.shape}")
-    if not (source_fps > 0 and target_fps > 0):
-        raise InvalidInputError(f"frame rates must be positive, got {source_fps} and {target_fps}")
-    frames = positions.shape[0]
-    duration = (frames - 1) / source_fps
+    if times.shape != positions.shape[:1] or len(times) < 2 or (np.diff(times) <= 0).any():
+        raise InvalidInputError("times must be one increasing time in seconds per frame, at least two")
+    if not target_fps > 0:
+        raise InvalidInputError(f"the frame rate must be positive, got {target_fps}")
     # A frame time printed as 0.0333333 must not lose the last frame to rounding.
-    count = int(np.floor(duration * target_fps + 1e-6)) + 1
-    source_index = np.arange(count) * (source_fps / target_fps)
-    lower = np.minimum(np.floor(source_index + 1e-9).astype(np.int64), frames - 1)
-    upper = np.minimum(lower + 1, frames - 1)
-    weight = np.clip(source_index - lower, 0.0, 1.0)[:, None, None]
+    count = int(np.floor((times[-1] - times[0]) * target_fps + 1e-6)) + 1
+    wanted = times[0] + np.arange(count) / target_fps
+    upper = np.clip(np.searchsorted(times, wanted - 1e-9, side="right"), 1, len(times) - 1)
+    lower = upper - 1
+    weight = np.clip((wanted - times[lower]) / (times[upper] - times[lower]), 0.0, 1.0)[:, None, None]
     return positions[lower] * (1.0 - weight) + positions[upper] * weight
 
+
+def resample_positions(positions: np.ndarray, source_fps: float, target_fps: float = TARGET_FPS) -> np.ndarray:
+    """Joint positions (F, J, 3) at a constant `source_fps` -> (F', J, 3) at `target_fps` (see resample_at_times)."""
+    if not source_fps > 0:
+        raise InvalidInputError(f"the source frame rate must be positive, got {source_fps}")
+    return resample_at_times(positions, np.arange(len(positions)) / source_fps, target_fps)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-DETERMINERS = frozenset({"a", "an", "the", "this", "that", "these", "those", "each", "every", "another", "some", "both"})
+DETERMINERS = frozenset({"a", "an", "the", "this", "that", "these", "those", "each", "every", "another", "some", "both", "all"})
 POSSESSIVES = frozenset({"his", "her", "their", "its", "my", "your", "our"})
 PRONOUNS = frozenset(
     {"he", "she", "they", "it", "him", "them", "someone", "somebody", "something", "anyone",
@@ -59,7 +59,9 @@ VERBS = frozenset(
      "rotate", "pivot", "sidestep", "fold", "tilt", "drift", "flourish", "clap", "jump", "leap",
      "press", "end", "start", "begin", "finish", "try", "want", "feel", "pause", "return",
      "bring", "let", "send", "catch", "open", "close", "sing", "act", "play", "bend", "cheer",
-     "bear", "break", "burst", "use"}
+     "bear", "break", "burst", "use", "crawl", "creep", "dive", "flip", "land", "lurch", "lie", "rise",
+     "roll", "shamble", "sit", "sneak", "stagger", "tumble", "cartwheel", "do", "trot", "somersault",
+     "crouch"}
 )
 NOUNS = frozenset(
     {"person", "man", "woman", "figure", "character", "dancer", "actor", "performer", "fighter",
@@ -85,7 +87,8 @@ NOUNS = frozenset(
      "doubt", "timidity", "shyness", "drama", "theatre", "theater", "showman", "heaviness",
      "tough", "street", "world", "sky", "air", "overhead", "angle", "diagonal", "curve",
      "arc", "degree", "degrees", "half", "quarter", "slump", "droop", "stoop", "hunch", "line",
-     "movement", "speed", "stiffness"}
+     "movement", "speed", "stiffness", "backflip", "cartwheel", "flip", "roll", "somersault",
+     "stomach", "zombie", "fours", "tiptoe", "dive", "landing"}
 )
 ADJECTIVES = frozenset(
     {"left", "right", "forward", "backward", "straight", "happy", "cheerful", "joyful", "glad",
@@ -110,7 +113,7 @@ ADJECTIVES = frozenset(
      "prancing", "graceful", "macho", "burly", "stern", "grand", "lofty", "arrogant",
      "meek", "wary", "awkward", "clumsy", "bubbly", "giddy", "stately", "heavyweight",
      "sprightly", "nimble", "limp", "lethargic", "unsteady", "shaky", "rigid", "punchy",
-     "snappy", "showman", "goodbye", "farewell", "round", "circular", "wavy", "zigzag", "upper"}
+     "snappy", "showman", "goodbye", "farewell", "round", "circular", "wavy", "zigzag", "upper", "easy"}
 )
 ADVERBS = frozenset(
     {"forward", "forwards", "backward", "backwards", "back", "ahead", "away", "around", "again",
@@ -122,7 +125,8 @@ ADVERBS = frozenset(
      "left", "right", "home", "onward", "onwards", "closer", "where", "angrily", "calmly",
      "diagonally", "energetically", "gracefully", "happily", "hesitantly", "playfully", "proudly",
      "sadly", "slowly", "theatrically", "timidly", "tiredly", "vigorously", "wearily", "quickly",
-     "gently", "softly", "loudly", "politely", "deeply", "lightly", "heavily", "briskly"}
+     "gently", "softly", "loudly", "politely", "deeply", "lightly", "heavily", "briskly", "quietly",
+     "stealthily"}
 )
 
 # Irregular inflections of the verbs and nouns above: form -> lemma.
@@ -143,7 +147,9 @@ IRREGULAR_VERBS = {
     "swinging": "swing", "getting": "get", "cutting": "cut", "hitting": "hit",
     "chopping": "chop", "chopped": "chop", "clapping": "clap", "clapped": "clap",
     "cupping": "cup", "cupped": "cup", "dropping": "drop", "dropped": "drop",
-    "tiptoes": "tiptoe", "tiptoeing": "tiptoe", "lets": "let", "letting": "let",
+    "tiptoes": "tiptoe", "tiptoeing": "tiptoe", "lets": "let", "letting": "let", "lying": "lie",
+    "lay": "lie", "does": "do", "did": "do", "done": "do", "doing": "do", "rose": "rise", "risen": "rise",
+    "sat": "sit", "sitting": "sit", "dove": "dive", "crept": "creep", "rolling": "roll",
 }
 IRREGULAR_NOUNS = {"feet": "foot", "men": "man", "women": "woman", "children": "child", "people": "person", "teeth": "tooth"}
 
@@ -215,6 +221,7 @@ def words_of(caption: str) -> list[str]:
 def _tag_word(word: str, previous: str | None, following: str | None) -> Token:
     """Tag one word from the previous word's tag and the next word."""
     nominal_context = previous in ("DET", "ADJ", "POSS", "NUM")
+    after_adposition = previous == "ADP"
     if word in ("left", "right"):
         if following is not None and _noun_base(following) is not None:
             return Token(word, "ADJ")
@@ -223,8 +230,9 @@ def _tag_word(word: str, previous: str | None, following: str | None) -> Token:
         return Token(word, "NUM")
     if word in POSSESSIVES:
         return Token(word, "DET")  # spaCy 2, which made HumanML3D's tokens, tags "his" DET
+    main_verb = word in AUXILIARIES and following in DETERMINERS  # "does a cartwheel"
     for table, pos in (
-        (DETERMINERS, "DET"), (PRONOUNS, "PRON"), (AUXILIARIES, "AUX"), (COORDINATORS, "CCONJ"),
+        (DETERMINERS, "DET"), (PRONOUNS, "PRON"), (frozenset() if main_verb else AUXILIARIES, "AUX"), (COORDINATORS, "CCONJ"),
         (SUBORDINATORS, "SCONJ"), (PARTICLES, "PART"),
     ):
         if word in table:
@@ -241,7 +249,7 @@ def _tag_word(word: str, previous: str | None, following: str | None) -> Token:
     noun = _noun_base(word)
     # A bare form after a noun cannot be a singular subject's verb ("a goodbye wave"): a compound noun.
     uninflected_after_noun = previous == "NOUN" and verb == word
-    if nominal_context or uninflected_after_noun:
+    if nominal_context or uninflected_after_noun or (after_adposition and word == noun):
         if noun is not None:
             return Token(noun, "NOUN")
         if word in ADJECTIVES:

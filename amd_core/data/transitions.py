@@ -10,7 +10,9 @@ engines join animations (motion-graph cut points, then inertialization):
    the root's facing frame, plus their velocities (so a left foot swinging forward is not
    joined to a left foot planted).
 2. **Align.** The second clip is turned about the vertical axis and moved on the ground so
-   its cut frame stands where the first clip's cut frame stands and faces the same way.
+   its cut frame stands where the first clip's cut frame stands and faces the same way
+   (or, with `align_heading=False`, only moved: a cycle repeated after itself keeps its
+   course instead of turning by however much the actor's facing drifted over one cycle).
    Heights are left alone: both clips are already on the floor.
 3. **Blend.** From the cut on, the joined motion plays the second clip, each bone turned by
    an offset rotation that starts as the difference between the two poses (so the first
@@ -171,6 +173,7 @@ def join(
     before: int = 0,
     after: int = 0,
     blend_speed: float = BLEND_SPEED,
+    align_heading: bool = True,
 ) -> Transition:
     """One motion going from `first` into `second` (both (F, 22, 3) joints); see the module docstring.
 
@@ -183,7 +186,7 @@ def join(
     if not 1 <= blend <= longest_blend:
         raise InvalidInputError(f"blend lengths must satisfy 1 <= {blend} <= {longest_blend}")
     i, j = best_cut(first, second, max(search, 1), max(before, 1), after + 1)
-    turn = float(facing_angle(first[i:i + 1])[0] - facing_angle(second[j:j + 1])[0])
+    turn = float(facing_angle(first[i:i + 1])[0] - facing_angle(second[j:j + 1])[0]) if align_heading else 0.0
     placed = turn_about_y(second[j:], turn, second[j, 0])
     placed = placed + (first[i, 0] - placed[0, 0]) * GROUND
 

@@ -19,7 +19,9 @@ REPETITIVE_CONTENTS = frozenset(
     {
         "walk", "run", "dash", "walk-back", "walk-left", "walk-right", "bye", "byebye",
         "wave-both-hands", "wave-left-hand", "wave-right-hand", "punch", "slash",
-        "dance-short", "dance-long", "jog", "crawl", "zombie-walk", "stealthy-walk", "dance", "spin",
+        "dance-short", "dance-long", "deepmimic-walk", "deepmimic-run", "deepmimic-jog",
+        "deepmimic-stealthy-walk", "deepmimic-zombie-walk", "deepmimic-crawl", "deepmimic-dance-a",
+        "deepmimic-dance-b",
     }
 )  # fmt: skip
 
