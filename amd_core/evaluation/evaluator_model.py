@@ -4,8 +4,8 @@ T2M's evaluator (Guo et al. 2022) plays this role for HumanML3D; this one is sma
 train here in minutes and is trained the same way, contrastively, on the training split:
 
   text    frozen MiniLM sentence embedding (384) -> MLP -> 512, unit length
-  motion  raw 263-d features -> the evaluator's own mean/std -> linear -> two strided 1-D
-          convolutions (4x shorter) -> bidirectional GRU -> masked mean -> 512, unit length
+  motion  raw 263-d features -> the evaluator's own mean/std -> a linear layer over each patch
+          of 4 frames -> residual 1-D convolutions -> masked mean and max -> 512, unit length
 
 Embeddings have unit length, so the Euclidean distances of the metrics rank exactly as the
 cosine similarities trained by InfoNCE. The evaluator normalises motion with statistics saved
@@ -39,8 +39,8 @@ WEIGHTS_FILE = "model.safetensors"
 CONFIG_FILE = "config.json"
 FORMAT = "amd-evaluator"
 FORMAT_VERSION = 1
-DOWNSAMPLE = 4  # two stride-2 convolutions
-MIN_FRAMES = DOWNSAMPLE  # the GRU needs at least one step
+PATCH = 4  # frames per patch of the motion encoder
+MIN_FRAMES = 1
 
 
 @dataclass(frozen=True)
@@ -48,13 +48,14 @@ class EvaluatorConfig:
     feature_dim: int = FEATURE_DIM
     text_dim: int = 384
     embedding_dim: int = 512
-    hidden_dim: int = 256
+    hidden_dim: int = 192
     text_hidden_dim: int = 512
+    conv_layers: int = 3
     dropout: float = 0.1
     text_encoder: str = "minilm"
 
     def __post_init__(self) -> None:
-        for name in ("feature_dim", "text_dim", "embedding_dim", "hidden_dim", "text_hidden_dim"):
+        for name in ("feature_dim", "text_dim", "embedding_dim", "hidden_dim", "text_hidden_dim", "conv_layers"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise InvalidInputError(f"EvaluatorConfig.{name} must be a positive integer, got {value!r}")
@@ -91,38 +92,40 @@ class TextHead(nn.Module):
 class MotionEncoder(nn.Module):
     """Normalised features (B, F, 263) with lengths (B,) -> evaluator space.
 
-    Every layer's output is masked to the frames its valid input reaches, so a motion's
-    embedding does not depend on how much padding its batch carries.
+    Frames are taken four at a time (one linear layer over each 0.2 s patch, the padding of
+    the last patch zero), then `conv_layers` residual 1-D convolutions run over the patches,
+    pooled by masked mean and max. On a CPU this trains many times faster than a recurrent
+    encoder of the same width. Padding is zeroed before every layer, so a motion's embedding
+    does not depend on how much padding its batch carries.
     """
 
     def __init__(self, config: EvaluatorConfig):
         super().__init__()
         width = config.hidden_dim
-        self.input = nn.Linear(config.feature_dim, width)
-        self.conv1 = nn.Conv1d(width, width, 4, stride=2, padding=1)
-        self.conv2 = nn.Conv1d(width, width, 4, stride=2, padding=1)
+        self.patch = nn.Linear(PATCH * config.feature_dim, width)
+        self.blocks = nn.ModuleList(nn.Conv1d(width, width, 3, padding=1) for _ in range(config.conv_layers))
+        self.norms = nn.ModuleList(nn.LayerNorm(width) for _ in range(config.conv_layers))
         self.dropout = nn.Dropout(config.dropout)
-        self.gru = nn.GRU(width, width, batch_first=True, bidirectional=True)
-        self.output = nn.Sequential(nn.Linear(2 * width, width), nn.LeakyReLU(0.2), nn.Linear(width, config.embedding_dim))
-
-    @staticmethod
-    def _masked(values: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """Zero the frames (B, F, C) at and after each row's length."""
-        valid = torch.arange(values.shape[1], device=values.device)[None] < lengths[:, None]
-        return values * valid[..., None].to(values.dtype)
+        self.output = nn.Sequential(nn.Linear(2 * width, width), nn.GELU(), nn.Linear(width, config.embedding_dim))
 
     def forward(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         lengths = lengths.to(motion.device)
-        half, quarter = lengths // 2, lengths // DOWNSAMPLE
-        hidden = self._masked(self.input(motion), lengths)
-        hidden = F.leaky_relu(self.conv1(hidden.transpose(1, 2)), 0.2).transpose(1, 2)
-        hidden = self._masked(self.dropout(hidden), half)
-        hidden = F.leaky_relu(self.conv2(hidden.transpose(1, 2)), 0.2).transpose(1, 2)
-        packed = nn.utils.rnn.pack_padded_sequence(hidden, quarter.cpu(), batch_first=True, enforce_sorted=False)
-        out, _ = self.gru(packed)
-        out, _ = nn.utils.rnn.pad_packed_sequence(out, batch_first=True, total_length=hidden.shape[1])
-        pooled = out.sum(1) / quarter[:, None].to(out.dtype)
-        return F.normalize(self.output(pooled), dim=-1)
+        batch, frames, channels = motion.shape
+        valid_frames = torch.arange(frames, device=motion.device)[None] < lengths[:, None]
+        motion = motion * valid_frames[..., None].to(motion.dtype)
+        padded = -frames % PATCH
+        if padded:
+            motion = F.pad(motion, (0, 0, 0, padded))
+        patches = motion.reshape(batch, -1, PATCH * channels)
+        steps = torch.div(lengths + PATCH - 1, PATCH, rounding_mode="floor")
+        valid = (torch.arange(patches.shape[1], device=motion.device)[None] < steps[:, None])[..., None]
+        hidden = self.patch(patches) * valid                                           # (B, P, W)
+        for block, norm in zip(self.blocks, self.norms):
+            update = block(F.gelu(norm(hidden)).transpose(1, 2)).transpose(1, 2)
+            hidden = (hidden + self.dropout(update)) * valid
+        mean = hidden.sum(1) / steps[:, None].to(hidden.dtype)
+        peak = hidden.masked_fill(~valid, float("-inf")).amax(1)
+        return F.normalize(self.output(torch.cat([mean, peak], dim=-1)), dim=-1)
 
 
 class Evaluator(nn.Module):

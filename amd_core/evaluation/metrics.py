@@ -153,7 +153,8 @@ def r_precision(
     if not batches:
         sources = "" if groups is None else f" from distinct sources ({len(np.unique(groups))} here)"
         raise InvalidInputError(
-            f"R-precision in batches of {batch_size} needs at least {batch_size} samples{sources}, got {count}")
+            f"R-precision in batches of {batch_size} needs at least {batch_size} samples{sources}, got {count}: "
+            "evaluate more clips")
     ranks = np.full(count, -1, dtype=np.int64)
     for rows in batches:
         ranks[rows] = retrieval_ranks(text[rows], motion[rows])

@@ -1,0 +1,91 @@
+"""`amd eval`: score a checkpoint with the paper's metrics and write a report.
+
+    amd eval [--model NAME] --data DIR [--report DIR] [--repeats N] [--steps N] ...
+
+Single segments (FID, R-precision, MultiModal distance, Diversity, MultiModality, each over
+repeated runs with a 95% interval, next to the real motion), compound motion (AMD against
+the Joint, Interpolation and Fill baselines, with seam jerk, foot skating and ground
+penetration), and the duration predictor's four-fold cross-validation. With --report, the
+tables and plots go to DIR/README.md and PNG files beside it; the tables are printed too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from amd_core.errors import InvalidInputError
+
+DATA_ENV = "AMD_STUDIO_DATA"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "eval",
+        help="evaluate a checkpoint (FID, R-precision, compound motion, seams, durations)",
+        description="Evaluate a checkpoint on the test split of a HumanML3D-format dataset with the paper's "
+        "metrics, against the real motion, and write a markdown report with plots.",
+    )
+    parser.add_argument("--model", default="default", help="checkpoint name or folder (default: default)")
+    parser.add_argument("--data", type=Path, default=os.environ.get(DATA_ENV) or None,
+                        help=f"dataset folder made by `amd data build` (default: ${DATA_ENV})")
+    parser.add_argument("--report", type=Path, help="folder for README.md, results.json and the plots")
+    parser.add_argument("--evaluator", type=Path, help="evaluator folder (default: the bundled assets/evaluator)")
+    parser.add_argument("--repeats", type=int, default=20, help="runs of the single-segment metrics (default 20)")
+    parser.add_argument("--mm-runs", type=int, default=5, help="runs of MultiModality (default 5, 0 to skip)")
+    parser.add_argument("--mm-texts", type=int, default=10, help="captions per MultiModality run (default 10)")
+    parser.add_argument("--compound-repeats", type=int, default=3, help="runs of the compound comparison (default 3)")
+    parser.add_argument("--compound-pairs", type=int, help="use at most this many test pairs")
+    parser.add_argument("--steps", type=int, default=10, help="sampling steps per segment (default 10)")
+    parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
+    parser.add_argument("--sampler", default="amd", choices=("amd", "ddim"))
+    parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
+    parser.add_argument("--only", action="append", choices=("single", "compound", "duration"),
+                        help="run only this part (repeatable); default: all three")
+    parser.add_argument("--limit", type=int, help="use at most this many test clips (a quick look)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.set_defaults(func=run)
+
+
+def _positive(name: str, value: int | None, allow_zero: bool = False) -> None:
+    if value is not None and (value < 0 or (value == 0 and not allow_zero)):
+        raise InvalidInputError(f"--{name} must be {'>= 0' if allow_zero else 'at least 1'}, got {value}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from amd_core.evaluation.compound import CompoundSettings
+    from amd_core.evaluation.pipeline import EvaluationPlan, bundled_evaluator_dir, run_evaluation
+    from amd_core.evaluation.protocol import ProtocolSettings
+    from amd_core.evaluation.report import compound_tables, duration_table, single_table, write_report
+    from amd_core.evaluation.sampling import SamplingSettings
+
+    for name in ("repeats", "mm_texts", "compound_repeats", "compound_pairs", "steps", "limit"):
+        _positive(name.replace("_", "-"), getattr(args, name))
+    _positive("mm-runs", args.mm_runs, allow_zero=True)
+    if args.data is None:
+        raise InvalidInputError(
+            f"no dataset: pass --data DIR (a folder made by `amd data build`) or set ${DATA_ENV}")
+    sampling = SamplingSettings(steps=args.steps, guidance=args.guidance, sampler=args.sampler, bf16=args.bf16)
+    plan = EvaluationPlan(
+        model=args.model,
+        data=args.data,
+        evaluator=args.evaluator or bundled_evaluator_dir(),
+        protocol=ProtocolSettings(repeats=args.repeats, mm_runs=args.mm_runs, mm_texts=args.mm_texts,
+                                  seed=args.seed, sampling=sampling),
+        compound=CompoundSettings(repeats=args.compound_repeats, pairs=args.compound_pairs, seed=args.seed,
+                                  sampling=sampling),
+        parts=tuple(args.only) if args.only else ("single", "compound", "duration"),
+        limit=args.limit,
+    )
+    results = run_evaluation(plan, log=lambda line: print(line, file=sys.stderr, flush=True))
+    if results.single is not None:
+        print(single_table(results.single))
+    if results.compound is not None:
+        print(compound_tables(results.compound))
+    if results.duration_cv is not None or results.duration_shipped is not None:
+        print(duration_table(results.duration_cv, results.duration_shipped))
+    if args.report is not None:
+        print(f"report written to {write_report(args.report, results)}")
+    return 0

@@ -1,0 +1,106 @@
+"""Everything `amd eval` does, in order: load, score single segments, compound motion, durations.
+
+    results = run_evaluation(EvaluationPlan(model="default", data=Path(...)), log=print)
+    write_report("docs/report", results)
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from amd_core.errors import InvalidInputError
+from amd_core.evaluation.compound import CompoundSettings, evaluate_compound
+from amd_core.evaluation.dataset import load_pairs, load_split
+from amd_core.evaluation.duration_cv import cross_validated_duration, shipped_duration_scores
+from amd_core.evaluation.evaluator_model import load_evaluator, read_evaluator_config
+from amd_core.evaluation.protocol import EmbeddingSpace, ProtocolSettings, evaluate_single_segments
+from amd_core.evaluation.report import EvaluationResults
+
+PARTS = ("single", "compound", "duration")
+
+
+def bundled_evaluator_dir() -> Path:
+    import amd_core
+
+    return Path(amd_core.__file__).resolve().parents[1] / "assets" / "evaluator"
+
+
+@dataclass(frozen=True)
+class EvaluationPlan:
+    model: str = "default"
+    data: Path | None = None
+    evaluator: Path = field(default_factory=bundled_evaluator_dir)
+    protocol: ProtocolSettings = field(default_factory=ProtocolSettings)
+    compound: CompoundSettings = field(default_factory=CompoundSettings)
+    parts: tuple[str, ...] = PARTS
+    limit: int | None = None          # at most this many test clips (a quick look)
+
+    def __post_init__(self) -> None:
+        if self.data is None:
+            raise InvalidInputError(
+                "no dataset given: pass --data DIR, a HumanML3D-format folder made by `amd data build`")
+        unknown = set(self.parts) - set(PARTS)
+        if unknown:
+            raise InvalidInputError(f"unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
+
+
+def _data_id(folder: Path) -> str:
+    info = folder / "dataset.json"
+    if info.is_file():
+        try:
+            return str(json.loads(info.read_text(encoding="utf-8")).get("id", folder.name))
+        except json.JSONDecodeError:
+            pass
+    return folder.name
+
+
+def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = None) -> EvaluationResults:
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.text import make_text_encoder
+
+    say = log or (lambda line: None)
+    started = time.perf_counter()
+    checkpoint = load_checkpoint(plan.model)
+    evaluator_config = read_evaluator_config(plan.evaluator)
+    evaluator = load_evaluator(plan.evaluator)
+    wanted = evaluator.config.text_encoder
+    model_encoder = checkpoint.text_encoder
+    text_encoder = model_encoder if model_encoder.id == wanted else make_text_encoder(wanted)
+    space = EmbeddingSpace(evaluator, text_encoder)
+    clips = load_split(plan.data, "test", limit=plan.limit)
+    say(f"model {checkpoint.name} ({checkpoint.config.data_id}, step {checkpoint.config.step}); "
+        f"{len(clips)} test clips, {sum(len(c.captions) for c in clips)} captions")
+    sampling = plan.protocol.sampling
+    info = {
+        "model": checkpoint.name, "model_hash": checkpoint.content_hash, "model_data": checkpoint.config.data_id,
+        "model_step": checkpoint.config.step, "data": str(plan.data), "data_id": _data_id(Path(plan.data)),
+        "evaluator": str(plan.evaluator), "test_clips": len(clips),
+        "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance, "bf16": sampling.bf16,
+        "repeats": plan.protocol.repeats, "mm_runs": plan.protocol.mm_runs, "mm_texts": plan.protocol.mm_texts,
+        "mm_repeats": plan.protocol.mm_repeats, "mm_pairs": plan.protocol.mm_pairs,
+        "compound_repeats": plan.compound.repeats, "seam_window": plan.compound.window, "parts": list(plan.parts),
+    }
+    notes: list[str] = []
+    if checkpoint.config.data_id == "untrained":
+        notes.append("This checkpoint is untrained (freshly initialised weights): its numbers show the scale of "
+                     "the metrics for noise-like motion, not a model's quality.")
+    single = compound = cv = shipped = None
+    if "single" in plan.parts:
+        single = evaluate_single_segments(checkpoint, space, clips, plan.protocol, checkpoint.name, log=say)
+    if "compound" in plan.parts:
+        compound = evaluate_compound(checkpoint, space, load_pairs(plan.data, "test"), plan.compound, log=say)
+    if "duration" in plan.parts:
+        every = [clip for split in ("train", "val", "test") for clip in load_split(plan.data, split)]
+        say(f"duration predictor: four-fold cross-validation over {len(every)} clips")
+        cv = cross_validated_duration(every, checkpoint.text_encoder, seed=plan.protocol.seed)
+        shipped = shipped_duration_scores(checkpoint, load_split(plan.data, "test"))
+        if shipped is None:
+            notes.append("The checkpoint has no duration predictor of its own; only the cross-validation is reported.")
+    info["seconds"] = round(time.perf_counter() - started, 1)
+    info["settings"] = {"protocol": asdict(plan.protocol), "compound": asdict(plan.compound)}
+    retrieval = evaluator_config.get("metadata", {}).get("test_retrieval")
+    return EvaluationResults(info, single, compound, cv, shipped, retrieval, notes)
