@@ -21,6 +21,10 @@ class FileFormatError(AmdError, ValueError):
         where = f"{self.path}, line {line}" if line is not None else self.path
         super().__init__(f"{where}: {problem}")
 
+    def __reduce__(self):
+        # Rebuild from the constructor's own arguments so the error survives a process pool.
+        return (type(self), (self.path, self.problem, self.line))
+
 
 class CheckpointError(AmdError):
     """A model checkpoint is missing, damaged or does not match its configuration."""

@@ -10,39 +10,44 @@ scipy interop (the numpy side's heavy lifting) are in `to_scipy` / `from_scipy`.
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
-
-try:  # torch is a hard dependency of the package, but the maths here works without it
-    import torch
-except ImportError:  # pragma: no cover
-    torch = None
 
 Array = Any  # np.ndarray | torch.Tensor
 
 
 def _is_torch(x: Array) -> bool:
+    # torch is imported only by callers that use it: a tensor cannot exist before that, and
+    # numpy-only users (the renderer, BVH tools) skip its seconds-long import.
+    torch = sys.modules.get("torch")
     return torch is not None and isinstance(x, torch.Tensor)
 
 
+def _torch():
+    import torch
+
+    return torch
+
+
 def _stack(items: list, axis: int, like: Array) -> Array:
-    return torch.stack(items, dim=axis) if _is_torch(like) else np.stack(items, axis=axis)
+    return _torch().stack(items, dim=axis) if _is_torch(like) else np.stack(items, axis=axis)
 
 
 def _cat(items: list, axis: int, like: Array) -> Array:
-    return torch.cat(items, dim=axis) if _is_torch(like) else np.concatenate(items, axis=axis)
+    return _torch().cat(items, dim=axis) if _is_torch(like) else np.concatenate(items, axis=axis)
 
 
 def _cross(a: Array, b: Array) -> Array:
     if _is_torch(a):
-        a, b = torch.broadcast_tensors(a, b)
-        return torch.linalg.cross(a, b, dim=-1)
+        a, b = _torch().broadcast_tensors(a, b)
+        return _torch().linalg.cross(a, b, dim=-1)
     return np.cross(a, b, axis=-1)
 
 
 def _sqrt(x: Array) -> Array:
-    return torch.sqrt(x) if _is_torch(x) else np.sqrt(x)
+    return _torch().sqrt(x) if _is_torch(x) else np.sqrt(x)
 
 
 def identity_quaternion(shape: tuple[int, ...] = ()) -> np.ndarray:
@@ -146,7 +151,7 @@ def matrix_to_quat(m: Array) -> Array:
     if _is_torch(m):
         flat = m.detach().cpu().double().numpy()
         q = _matrix_to_quat_np(flat)
-        return torch.from_numpy(q).to(dtype=m.dtype, device=m.device)
+        return _torch().from_numpy(q).to(dtype=m.dtype, device=m.device)
     return _matrix_to_quat_np(np.asarray(m, dtype=np.float64))
 
 
@@ -182,6 +187,7 @@ def yaw_quaternion(angle: Array) -> Array:
     """Rotation by `angle` radians about +Y."""
     half = angle / 2
     if _is_torch(angle):
+        torch = _torch()
         zero = torch.zeros_like(half)
         return torch.stack([torch.cos(half), zero, torch.sin(half), zero], -1)
     half = np.asarray(half, dtype=np.float64)
