@@ -105,6 +105,10 @@ def canonical_joints_to_features(positions: np.ndarray) -> np.ndarray:
 
     root_velocity = qrot(root_rot[1:], positions[1:, 0] - positions[:-1, 0])
     root_turn = qmul(root_rot[1:], qinv(root_rot[:-1]))
+    # Take the short way round: when the facing crosses -Z the difference of two shortest-arc
+    # quaternions comes out with w < 0, and HumanML3D's bare arcsin(y) would then spin the
+    # root the wrong way (decoding such a clip makes the body whip round in one frame).
+    root_turn = np.where(root_turn[:, :1] < 0, -root_turn, root_turn)
     root_rot_vel = np.arcsin(np.clip(root_turn[:, 2:3], -1.0, 1.0))
 
     local = positions.copy()

@@ -107,3 +107,17 @@ def _a_walk() -> np.ndarray:
         quats[:, joint] = np.stack([np.cos(angle / 2), np.sin(angle / 2), 0 * angle, 0 * angle], -1)
     root = np.stack([0 * phase, 0.95 + 0.02 * np.sin(2 * phase), np.linspace(0, 2.5, frames)], -1)
     return forward_kinematics(skeleton.parents, skeleton.offsets, quats, root)
+
+
+def test_a_turn_through_the_back_keeps_the_root_on_its_path():
+    """A walk that turns 270 degrees crosses facing -Z; decoding must not spin the body round."""
+    from amd_core.rotations import qrot, yaw_quaternion
+
+    walk = _a_walk()
+    frames = len(walk)
+    yaw = np.linspace(0, 1.5 * np.pi, frames)
+    root = walk[:, :1]
+    turned = qrot(yaw_quaternion(yaw)[:, None, :].repeat(22, 1), walk - root) + root
+    canonical = canonicalize_joints(turned)
+    decoded = features_to_joints(joints_to_features(turned))
+    assert np.abs(decoded - canonical[:-1]).max() < 1e-3
