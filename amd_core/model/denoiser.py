@@ -51,9 +51,11 @@ class DenoiserContext:
     """The encoded condition: per layer the context's attention keys and values."""
 
     keys_values: tuple[tuple[torch.Tensor, torch.Tensor], ...]
-    key_mask: torch.Tensor | None  # (B, Lc) bool, None when every context token is valid
-    frame_mask: torch.Tensor       # (B, F) bool
-    frame_encoding: torch.Tensor   # (F, latent) position code of the current frames
+    frame_mask: torch.Tensor                # (B, F) bool
+    frame_encoding: torch.Tensor            # (F, latent) position code of the current frames
+    denoised_key_mask: torch.Tensor | None  # (B, Lc + 1 + F) bool keys of the denoised group,
+                                            # None when all are valid (the fast attention path)
+    all_frames_valid: bool
 
     @property
     def batch_size(self) -> int:
@@ -178,7 +180,15 @@ class AmdDenoiser(nn.Module):
             h, kv = layer.forward_context(h, key_mask)
             keys_values.append(kv)
         frame_encoding = sinusoidal(torch.arange(cond.frames, device=cond.text.device), self.config.latent_dim)
-        return DenoiserContext(tuple(keys_values), key_mask, cond.frame_mask, frame_encoding)
+        # The masks are fixed for the whole sampling loop: built here once, not at every step.
+        all_frames_valid = bool(cond.frame_mask.all())
+        denoised_key_mask = None
+        if key_mask is not None or not all_frames_valid:
+            if key_mask is None:
+                key_mask = cond.frame_mask.new_ones(b, h.shape[1])
+            denoised_key_mask = torch.cat([key_mask, cond.frame_mask.new_ones(b, 1), cond.frame_mask], dim=1)
+        return DenoiserContext(tuple(keys_values), cond.frame_mask, frame_encoding, denoised_key_mask,
+                               all_frames_valid)
 
     def denoise(self, x_t: torch.Tensor, t: torch.Tensor, context: DenoiserContext) -> torch.Tensor:
         """x0 estimate (B,F,263) for noisy motion x_t at integer timesteps t (B,)."""
@@ -193,17 +203,9 @@ class AmdDenoiser(nn.Module):
         motion = self.motion_in(x_t) + context.frame_encoding + self._type(_CUR_MOTION)
         h = torch.cat([time[:, None, :], motion], dim=1)
 
-        frame_mask = context.frame_mask
-        all_frames = bool(frame_mask.all())
-        key_mask = None
-        if context.key_mask is not None or not all_frames:
-            context_mask = context.key_mask
-            if context_mask is None:
-                context_mask = frame_mask.new_ones(b, context.keys_values[0][0].shape[2])
-            key_mask = torch.cat([context_mask, frame_mask.new_ones(b, 1), frame_mask], dim=1)
         for layer, kv in zip(self.layers, context.keys_values):
-            h = layer.forward_denoised(h, kv, key_mask)
+            h = layer.forward_denoised(h, kv, context.denoised_key_mask)
         x0 = self.motion_out(self.out_norm(h[:, 1:]))
-        if not all_frames:
-            x0 = x0 * frame_mask[..., None].to(x0.dtype)
+        if not context.all_frames_valid:
+            x0 = x0 * context.frame_mask[..., None].to(x0.dtype)
         return x0
