@@ -213,14 +213,14 @@ def _load_npy(path: Path):
 class _ArraysOnlyUnpickler(pickle.Unpickler):
     """Unpickles numpy arrays, scalars and builtin containers; anything else is refused."""
 
-    ALLOWED = {
+    ALLOWED = frozenset({
         ("numpy.core.multiarray", "_reconstruct"),
         ("numpy._core.multiarray", "_reconstruct"),
         ("numpy.core.multiarray", "scalar"),
         ("numpy._core.multiarray", "scalar"),
         ("numpy", "ndarray"),
         ("numpy", "dtype"),
-    }
+    })
 
     def find_class(self, module: str, name: str):
         if (module, name) in self.ALLOWED:

@@ -8,6 +8,8 @@ to say *where* a file is broken.
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +21,7 @@ from amd_core.errors import FileFormatError
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 KNOWN_CHANNELS = POSITION_CHANNELS + ROTATION_CHANNELS
-_CHANNEL_BY_LOWER = {name.lower(): name for name in KNOWN_CHANNELS}
+_CHANNEL_BY_LOWER = MappingProxyType({name.lower(): name for name in KNOWN_CHANNELS})
 
 
 

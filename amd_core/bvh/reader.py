@@ -9,6 +9,8 @@ rotate(local).
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -20,7 +22,7 @@ from amd_core.errors import InvalidInputError
 from amd_core.rotations import qfix, qmul, qrot
 
 Units = Literal["auto", "m", "cm", "mm"]
-METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+METRES_PER_UNIT = MappingProxyType({"m": 1.0, "cm": 0.01, "mm": 0.001})
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,6 +21,8 @@ offsets could not reproduce the positions; every chain bone keeps the target's o
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 import numpy as np
 from scipy.linalg import solve_banded
 from scipy.spatial.transform import Rotation
@@ -28,26 +30,29 @@ from scipy.spatial.transform import Rotation
 from amd_core.rotations import qfix, qinv, qmul, qrot
 from amd_core.skeleton import NUM_JOINTS, PARENTS, REST_DIRECTIONS, target_offsets
 
-BRANCHES = {0: (1, 2, 3), 9: (12, 13, 14)}  # pelvis -> hips and spine1; spine3 -> neck and collars
+BRANCHES = MappingProxyType({0: (1, 2, 3), 9: (12, 13, 14)})  # pelvis -> hips, spine1; spine3 -> neck, collars
 LEAVES = (10, 11, 15, 20, 21)
-CHILDREN = {j: tuple(c for c, p in enumerate(PARENTS) if p == j) for j in range(NUM_JOINTS)}
+CHILDREN = MappingProxyType({j: tuple(c for c, p in enumerate(PARENTS) if p == j) for j in range(NUM_JOINTS)})
 
 # Twist cues of single-child joints: joint -> (end of the next bone, the rest direction that
-# bone leans to in the joint's rest frame, whether it is a hinge). Knees bend the shin backwards
-# (-Z), elbows the forearm forwards (+Z) with the arms hanging as in the rest pose; the foot
-# bone points forwards (+Z) from the ankle.
-TWIST_CUES: dict[int, tuple[int, np.ndarray, bool]] = {
-    1: (7, np.array([0.0, 0.0, -1.0]), True),  # l_hip: knee bend plane from the l_ankle
-    2: (8, np.array([0.0, 0.0, -1.0]), True),
-    4: (10, np.array([0.0, 0.0, 1.0]), False),  # l_knee: the foot shows where the shin faces
-    5: (11, np.array([0.0, 0.0, 1.0]), False),
-    16: (20, np.array([0.0, 0.0, 1.0]), True),  # l_shoulder: elbow bend plane from the l_wrist
-    17: (21, np.array([0.0, 0.0, 1.0]), True),
-}
+# bone leans to from this one, in the joint's rest frame). Knees bend the shin backwards (-Z),
+# elbows the forearm forwards (+Z) with the arms hanging as in the rest pose, and the ankle
+# swings the foot forwards (+Z) from the shin. All three are hinges: the next bone moves in one
+# plane through this bone, and that plane is what sets this bone's twist.
+BACKWARDS, FORWARDS = (0.0, 0.0, -1.0), (0.0, 0.0, 1.0)
+TWIST_CUES: MappingProxyType[int, tuple[int, tuple[float, float, float]]] = MappingProxyType({
+    1: (7, BACKWARDS),  # l_hip: knee bend plane from the l_ankle
+    2: (8, BACKWARDS),
+    4: (10, FORWARDS),  # l_knee: ankle plane from the l_foot
+    5: (11, FORWARDS),
+    16: (20, FORWARDS),  # l_shoulder: elbow bend plane from the l_wrist
+    17: (21, FORWARDS),
+})
 # A cue's weight is sin^2 of the bend (1 at a right angle). TWIST_PULL draws the twist back to
 # the twist-free guess when no cue speaks for many frames; TWIST_SMOOTH ties neighbouring frames.
 TWIST_PULL = 1e-3
 TWIST_SMOOTH = 0.2
+TWIST_NEWTON_STEPS = 8
 
 
 def smpl_offsets(joints: np.ndarray, lengths: np.ndarray | None = None) -> np.ndarray:
@@ -118,40 +123,54 @@ def _single_child_rotation(
     guess = qmul(_rotation_between(qrot(parent_world, rest), axis), parent_world)
     if joint not in TWIST_CUES:
         return guess
-    end, lean, is_hinge = TWIST_CUES[joint]
+    end, lean = TWIST_CUES[joint]
     seen = joints[:, end] - joints[:, child]
     across = seen - np.sum(seen * axis, -1, keepdims=True) * axis
     weight = np.sum(across * across, -1) / np.sum(seen * seen, -1)  # sin^2 of the bend
-    leaning = qrot(guess, np.broadcast_to(lean, bone.shape))  # where the guess puts the lean
+    leaning = qrot(guess, np.broadcast_to(np.asarray(lean), bone.shape))  # where the guess puts the lean
     cue = np.arctan2(np.sum(axis * np.cross(leaning, across), -1), np.sum(leaning * across, -1))
-    theta = _smooth_twist(cue, weight, is_hinge)
+    theta = _smooth_twist(cue, weight)
     twist = np.concatenate([np.cos(theta / 2)[:, None], np.sin(theta / 2)[:, None] * axis], axis=-1)
     return qmul(twist, guess)
 
 
-def _smooth_twist(cue: np.ndarray, weight: np.ndarray, is_hinge: bool) -> np.ndarray:
+def _smooth_twist(cue: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """Twist angles (F,) that follow the cue where it is reliable and stay smooth where it is not.
 
-    On the complex plane, z(t) minimises  sum w |z - e^{i cue}|^2 + PULL |z - 1|^2
-    + SMOOTH sum |z(t+1) - z(t)|^2: a tridiagonal linear system, and theta = arg z. A hinge's
-    bend plane is a line, not a direction (a limb passing through straight seems to bend the
-    other way), so its angle is doubled, and the side is chosen afterwards as the one that
-    bends the limb the anatomical way over most of the clip.
+    A hinge's plane is a line, not a direction: a limb passing through straight (or a pointed
+    foot passing the shin's line) seems to bend the other way, which is the same plane. So the
+    angle is doubled, phi = 2 cue, and the doubled twist psi(t) minimises
+
+        sum w (1 - cos(psi - phi)) + PULL (1 - cos psi) + SMOOTH sum (psi(t+1) - psi(t))^2
+
+    The smoothness acts on the angle itself, so across frames where no cue speaks the twist
+    turns evenly from one reliable value to the next instead of jumping midway. Newton steps
+    (tridiagonal systems) solve it from the complex least-squares estimate. Halving psi gives
+    the plane; the side is the one that bends the limb the anatomical way over most of the clip.
     """
     frames = len(cue)
-    factor = 2.0 if is_hinge else 1.0
-    target = weight * np.exp(1j * factor * cue) + TWIST_PULL
-    neighbours = np.full(frames, 2.0)
-    neighbours[[0, -1]] = 1.0
+    phi = 2.0 * cue
+    laplacian_diagonal = np.full(frames, 2.0)
+    laplacian_diagonal[[0, -1]] = 1.0
     if frames == 1:
-        neighbours[:] = 0.0
-    bands = np.zeros((3, frames), dtype=complex)
-    bands[0, 1:] = -TWIST_SMOOTH
-    bands[1] = weight + TWIST_PULL + TWIST_SMOOTH * neighbours
-    bands[2, :-1] = -TWIST_SMOOTH
-    z = solve_banded((1, 1), bands, target)
-    theta = np.unwrap(np.angle(z)) / factor
-    if is_hinge and np.sum(weight * np.cos(theta - cue)) < 0:
+        laplacian_diagonal[:] = 0.0
+
+    def solve(diagonal: np.ndarray, right: np.ndarray) -> np.ndarray:
+        bands = np.zeros((3, frames), dtype=right.dtype)
+        bands[0, 1:] = -TWIST_SMOOTH
+        bands[1] = diagonal + TWIST_SMOOTH * laplacian_diagonal
+        bands[2, :-1] = -TWIST_SMOOTH
+        return solve_banded((1, 1), bands, right)
+
+    z = solve((weight + TWIST_PULL).astype(complex), weight * np.exp(1j * phi) + TWIST_PULL)
+    psi = np.unwrap(np.angle(z))
+    for _ in range(TWIST_NEWTON_STEPS):
+        smooth_gradient = TWIST_SMOOTH * (laplacian_diagonal * psi - np.r_[psi[1:], 0.0] - np.r_[0.0, psi[:-1]])
+        gradient = weight * np.sin(psi - phi) + TWIST_PULL * np.sin(psi) + smooth_gradient
+        curvature = weight * np.maximum(np.cos(psi - phi), 0.0) + TWIST_PULL * np.maximum(np.cos(psi), 0.0)
+        psi = psi - solve(curvature + 1e-9, gradient)
+    theta = psi / 2.0
+    if np.sum(weight * np.cos(theta - cue)) < 0:
         theta = theta + np.pi  # theta and theta + pi describe the same plane
     return theta
 

@@ -8,6 +8,8 @@ the positions; reading the file back and running its kinematics reproduces the j
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 import io
 import os
 import warnings
@@ -31,17 +33,17 @@ def _depth_first(joint: int = 0) -> tuple[int, ...]:
 HIERARCHY_ORDER: tuple[int, ...] = _depth_first()
 
 EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
-UNITS_PER_METRE = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
+UNITS_PER_METRE = MappingProxyType({"m": 1.0, "cm": 100.0, "mm": 1000.0})
 
 # End Sites give the leaf bones a length in Blender and Maya: the toes, the top of the head and
 # the hands. Metres, in each leaf's rest frame (the rest pose has the arms hanging down).
-END_SITE_OFFSETS = {
+END_SITE_OFFSETS = MappingProxyType({
     10: (0.0, 0.0, 0.05),  # l_foot: toe tips, forwards
     11: (0.0, 0.0, 0.05),
     15: (0.0, 0.12, 0.0),  # head: crown, upwards
     20: (0.0, -0.08, 0.0),  # l_wrist: the hand, continuing the forearm
     21: (0.0, -0.08, 0.0),
-}
+})
 
 
 def write_bvh(
