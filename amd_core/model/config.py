@@ -10,6 +10,11 @@ Sizes: `latent_dim` wide, `num_layers` pre-norm transformer layers of `num_heads
 condition (the last P frames of the previous segment). `text_mask_prob` is the paper's random
 mask RM on the current text, `cond_drop_prob` the share of unconditional training samples that
 classifier-free guidance needs.
+
+Music: `music_dim` is the width of the per-frame music features a model takes (438 for the
+paper's librosa features; 0, the default, for a text-only model, whose weights then hold no
+music layer, so checkpoints saved before music existed load unchanged). `music_mask_prob` is
+the share of training samples whose music is hidden, so one model also generates without it.
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ class DenoiserConfig:
     max_past_frames: int = 40
     text_mask_prob: float = 0.1
     cond_drop_prob: float = 0.1
+    music_dim: int = 0
+    music_mask_prob: float = 0.1
 
     def __post_init__(self) -> None:
         for name in ("feature_dim", "text_dim", "latent_dim", "num_layers", "num_heads",
@@ -52,7 +59,11 @@ class DenoiserConfig:
             raise InvalidInputError(
                 f"DenoiserConfig.num_heads={self.num_heads} does not divide latent_dim={self.latent_dim}; "
                 f"pick a divisor such as {_divisors_near(self.latent_dim, self.num_heads)}")
-        for name in ("dropout", "text_mask_prob", "cond_drop_prob"):
+        if not isinstance(self.music_dim, int) or isinstance(self.music_dim, bool) or self.music_dim < 0:
+            raise InvalidInputError(
+                f"DenoiserConfig.music_dim must be an integer >= 0 (0: no music, 438: librosa features), "
+                f"got {self.music_dim!r}")
+        for name in ("dropout", "text_mask_prob", "cond_drop_prob", "music_mask_prob"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not 0.0 <= value < 1.0:
                 raise InvalidInputError(f"DenoiserConfig.{name} must be in [0, 1), got {value!r}")

@@ -21,6 +21,14 @@ The context attends only to itself while the denoised group attends to both: the
 then does not depend on the timestep or the noisy motion, so a sampler encodes it once per
 segment instead of at every step, and training runs the very same computation.
 
+Music (a model with `config.music_dim` > 0): the per-frame music features under the segment
+go through a zero-initialised linear layer and are added to the current-motion tokens, frame
+by frame, so music at frame k speaks to motion frame k. They are projected once per segment
+with the context. A fresh music layer changes nothing, so a text model fine-tuned with music
+starts exactly where it was. Rows without music (`has_music` False), unconditional rows and,
+in training, a share `config.music_mask_prob` of rows get no music term. A "music only" row
+(`has_text` False) uses the learned null text, as the random text mask does.
+
 Padding: `frame_mask` and `prev_mask` are key-padding masks; padded frames neither influence
 valid frames nor get an output (their x0 is zero). A row with `has_past` False uses learned
 "no past" tokens; a row with `drop` True (unconditional, for classifier-free guidance) drops
@@ -52,7 +60,8 @@ class DenoiserContext:
 
     keys_values: tuple[tuple[torch.Tensor, torch.Tensor], ...]
     frame_mask: torch.Tensor                # (B, F) bool
-    frame_encoding: torch.Tensor            # (F, latent) position code of the current frames
+    frame_encoding: torch.Tensor            # (F, latent) position code of the current frames, or
+                                            # (B, F, latent) with the projected music added
     denoised_key_mask: torch.Tensor | None  # (B, Lc + 1 + F) bool keys of the denoised group,
                                             # None when all are valid (the fast attention path)
     all_frames_valid: bool
@@ -136,6 +145,10 @@ class AmdDenoiser(nn.Module):
         self.layers = nn.ModuleList(_Layer(config) for _ in range(config.num_layers))
         self.out_norm = nn.LayerNorm(d)
         self.motion_out = nn.Linear(d, config.feature_dim)
+        if config.music_dim > 0:
+            self.music_in = nn.Linear(config.music_dim, d)
+            nn.init.zeros_(self.music_in.weight)
+            nn.init.zeros_(self.music_in.bias)
 
     def forward(self, x_t: torch.Tensor, t: torch.Tensor, cond: DenoiserCondition,
                 generator: torch.Generator | None = None) -> torch.Tensor:
@@ -150,7 +163,7 @@ class AmdDenoiser(nn.Module):
         """Run the context tokens through every layer; valid for all timesteps of one sample."""
         cond.validate(self.config)
         b, p = cond.batch_size, cond.past_frames
-        keep_text = ~cond.drop
+        keep_text = ~cond.drop & cond.has_text
         if self.training and self.config.text_mask_prob > 0:
             draw = torch.rand(b, generator=generator, device=cond.text.device)
             keep_text = keep_text & (draw >= self.config.text_mask_prob)
@@ -180,6 +193,9 @@ class AmdDenoiser(nn.Module):
             h, kv = layer.forward_context(h, key_mask)
             keys_values.append(kv)
         frame_encoding = sinusoidal(torch.arange(cond.frames, device=cond.text.device), self.config.latent_dim)
+        music = self._music_encoding(cond, generator)
+        if music is not None:
+            frame_encoding = frame_encoding + music
         # The masks are fixed for the whole sampling loop: built here once, not at every step.
         all_frames_valid = bool(cond.frame_mask.all())
         denoised_key_mask = None
@@ -189,6 +205,19 @@ class AmdDenoiser(nn.Module):
             denoised_key_mask = torch.cat([key_mask, cond.frame_mask.new_ones(b, 1), cond.frame_mask], dim=1)
         return DenoiserContext(tuple(keys_values), cond.frame_mask, frame_encoding, denoised_key_mask,
                                all_frames_valid)
+
+    def _music_encoding(self, cond: DenoiserCondition, generator: torch.Generator | None) -> torch.Tensor | None:
+        """(B, F, latent) projected music, zero on rows without it; None when no row has any."""
+        if self.config.music_dim == 0 or cond.music.shape[-1] == 0:
+            return None
+        use_music = cond.has_music & ~cond.drop
+        if self.training and self.config.music_mask_prob > 0:
+            draw = torch.rand(cond.batch_size, generator=generator, device=cond.text.device)
+            use_music = use_music & (draw >= self.config.music_mask_prob)
+        if not bool(use_music.any()):
+            return None
+        projected = self.music_in(cond.music)
+        return projected * use_music[:, None, None].to(projected.dtype)
 
     def denoise(self, x_t: torch.Tensor, t: torch.Tensor, context: DenoiserContext) -> torch.Tensor:
         """x0 estimate (B,F,263) for noisy motion x_t at integer timesteps t (B,)."""
