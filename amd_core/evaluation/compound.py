@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import torch
 
 from amd_core.errors import InvalidInputError
 from amd_core.evaluation.dataset import EvalPair
@@ -139,7 +140,7 @@ def evaluate_compound(
             "at least 16 pairs: build the dataset with more test pairs")
     sampling = settings.sampling
     generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
-                                          sampler=sampling.sampler)
+                                          sampler=sampling.sampler, dtype=torch.bfloat16 if sampling.bf16 else None)
     real = segment_samples(kept)
     names = ("truth", *settings.modes)
     runs = {name: {key: [] for key in SINGLE_METRICS} for name in names}

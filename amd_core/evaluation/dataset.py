@@ -135,11 +135,17 @@ def load_statistics(root: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return normalizer.mean, normalizer.std
 
 
+def encode_captions(text_encoder: TextEncoder, captions: Sequence[str]) -> torch.Tensor:
+    """Sentence embeddings (N, dim) float32 of `captions`, in chunks the encoder handles well."""
+    captions = list(captions)
+    if not captions:
+        raise InvalidInputError("no captions to encode")
+    chunks = [text_encoder.encode(captions[start : start + _TEXT_CHUNK]).embeddings.float().cpu()
+              for start in range(0, len(captions), _TEXT_CHUNK)]
+    return torch.cat(chunks)
+
+
 def caption_table(text_encoder: TextEncoder, clips: Sequence[EvalClip]) -> tuple[list[str], torch.Tensor]:
     """Every distinct caption of `clips` (sorted) and its sentence embedding (N, dim) float32."""
     captions = sorted({caption for clip in clips for caption in clip.captions})
-    if not captions:
-        raise InvalidInputError("the clips have no captions to encode")
-    chunks = [text_encoder.encode(captions[start : start + _TEXT_CHUNK]).embeddings.float().cpu()
-              for start in range(0, len(captions), _TEXT_CHUNK)]
-    return captions, torch.cat(chunks)
+    return captions, encode_captions(text_encoder, captions)

@@ -97,9 +97,12 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         every = [clip for split in ("train", "val", "test") for clip in load_split(plan.data, split)]
         say(f"duration predictor: four-fold cross-validation over {len(every)} clips")
         cv = cross_validated_duration(every, checkpoint.text_encoder, seed=plan.protocol.seed)
-        shipped = shipped_duration_scores(checkpoint, load_split(plan.data, "test"))
-        if shipped is None:
+        test_clips = load_split(plan.data, "test")
+        shipped = shipped_duration_scores(checkpoint, test_clips) if test_clips else None
+        if checkpoint.duration_predictor is None:
             notes.append("The checkpoint has no duration predictor of its own; only the cross-validation is reported.")
+        elif not test_clips:
+            notes.append("The test split has no clip of 40 frames or more to score the checkpoint's duration predictor on.")
     info["seconds"] = round(time.perf_counter() - started, 1)
     info["settings"] = {"protocol": asdict(plan.protocol), "compound": asdict(plan.compound)}
     retrieval = evaluator_config.get("metadata", {}).get("test_retrieval")

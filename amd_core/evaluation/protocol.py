@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from amd_core.errors import InvalidInputError
-from amd_core.evaluation.dataset import EvalClip, caption_table, crop_window
+from amd_core.evaluation.dataset import EvalClip, crop_window, encode_captions
 from amd_core.evaluation.evaluator_model import Evaluator
 from amd_core.evaluation.metrics import (
     DIVERSITY_PAIRS,
@@ -105,10 +105,8 @@ class EmbeddingSpace:
     def texts(self, captions: Sequence[str]) -> np.ndarray:
         missing = sorted(set(captions) - set(self._text))
         if missing:
-            clips = [EvalClip("", np.zeros((1, 263), np.float32), tuple(missing))]
-            names, sentences = caption_table(self.text_encoder, clips)
-            for name, vector in zip(names, self.evaluator.embed_text(sentences)):
-                self._text[name] = vector
+            vectors = self.evaluator.embed_text(encode_captions(self.text_encoder, missing))
+            self._text.update(zip(missing, vectors))
         return np.stack([self._text[c] for c in captions])
 
     def motions(self, motions: Sequence[np.ndarray]) -> np.ndarray:

@@ -1,0 +1,134 @@
+"""The evaluation protocol end to end on real clips: real motion against a freshly initialised model.
+
+A small dataset is built from real Bandai clips (ten actions); the shipped evaluator embeds
+them. A model of the real architecture with untrained weights makes noise-like motion, so
+every metric must tell it apart from the real motion: that is what the metrics are for.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from PIL import Image
+
+from amd_core.checkpoint import create_untrained_checkpoint, load_checkpoint
+from amd_core.cli import main as amd
+from amd_core.data.build import build_dataset
+from amd_core.evaluation.compound import CompoundSettings, evaluate_compound, usable_pairs
+from amd_core.evaluation.dataset import load_pairs, load_split
+from amd_core.evaluation.evaluator_model import load_evaluator
+from amd_core.evaluation.pipeline import bundled_evaluator_dir
+from amd_core.evaluation.protocol import EmbeddingSpace, ProtocolSettings, evaluate_single_segments
+from amd_core.evaluation.report import EvaluationResults, write_report
+from amd_core.evaluation.sampling import SamplingSettings, generate_segments
+from amd_core.normalizer import Normalizer
+
+# Seven actions of dataset 2 (its hand raising lasts under 2 s, too short for a segment) and three of dataset 1.
+PATTERNS = ("dataset-2_*_normal_00[1-5]", "dataset-1_bow_normal_001", "dataset-1_walk-back_normal_001",
+            "dataset-1_guide_normal_001")
+FAST = SamplingSettings(steps=2, batch_size=64)
+
+
+@pytest.fixture(scope="module")
+def folder(shared_data: Path, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("eval_hml")
+    build_dataset("bandai", shared_data / "bandai", out, seed=0, workers=1, progress=False,
+                  include=lambda clip: any(fnmatch.fnmatch(clip.name, p) for p in PATTERNS))
+    return out
+
+
+@pytest.fixture(scope="module")
+def clips(folder):
+    # Every split together: the protocol needs 32 distinct clips for one R-precision batch.
+    return [clip for split in ("train", "val", "test") for clip in load_split(folder, split)]
+
+
+@pytest.fixture(scope="module")
+def checkpoint(folder, tmp_path_factory):
+    path = tmp_path_factory.mktemp("untrained")
+    create_untrained_checkpoint(path, normalizer=Normalizer.from_folder(folder), seed=0,
+                                latent_dim=64, num_layers=2, num_heads=4, ff_dim=128)
+    return load_checkpoint(path)
+
+
+@pytest.fixture(scope="module")
+def space(checkpoint):
+    return EmbeddingSpace(load_evaluator(bundled_evaluator_dir()), checkpoint.text_encoder)
+
+
+@pytest.fixture(scope="module")
+def single(checkpoint, space, clips):
+    settings = ProtocolSettings(repeats=2, mm_runs=1, mm_texts=3, mm_repeats=10, mm_pairs=5, sampling=FAST)
+    return evaluate_single_segments(checkpoint, space, clips, settings, name="untrained")
+
+
+def test_batched_generation_keeps_each_caption_its_length(checkpoint):
+    captions = ["a person walks forward", "someone waves the right hand", "a person walks forward"]
+    lengths = [40, 120, 77]
+    motions = generate_segments(checkpoint, captions, lengths, FAST, torch.Generator().manual_seed(0))
+    assert [m.shape for m in motions] == [(40, 263), (120, 263), (77, 263)]
+    again = generate_segments(checkpoint, captions, lengths, FAST, torch.Generator().manual_seed(0))
+    for first, second in zip(motions, again):
+        np.testing.assert_array_equal(first, second)
+    with pytest.raises(Exception, match="1..196"):
+        generate_segments(checkpoint, ["a person bows"], [197], FAST, torch.Generator())
+
+
+def test_real_motion_beats_an_untrained_model_on_every_metric(single, clips):
+    truth, model = single
+    assert truth.metrics["r_precision_top3"].mean > 0.7
+    assert model.metrics["r_precision_top3"].mean < truth.metrics["r_precision_top3"].mean - 0.3
+    # Real motion against the real reference: FID near zero; noise far from it.
+    assert truth.metrics["fid"].mean < 0.05
+    assert model.metrics["fid"].mean > 10 * truth.metrics["fid"].mean
+    assert model.metrics["mm_dist"].mean > truth.metrics["mm_dist"].mean
+    assert truth.metrics["fid"].runs == 2 and model.metrics["multimodality"].runs == 1
+    assert "multimodality" not in truth.metrics   # one take per caption: nothing to compare
+    # Per-label R-precision covers the clips' actions.
+    assert set(truth.per_label_top3) == {c.label for c in clips}
+    assert np.mean(list(truth.per_label_top3.values())) > 0.6
+
+
+def test_compound_comparison_flags_the_jerky_seams_of_noise(checkpoint, space, folder):
+    pairs = [p for split in ("train", "val", "test") for p in load_pairs(folder, split)]
+    kept, left_out = usable_pairs(pairs, 196)
+    assert left_out == sum(p.previous.frames + p.current.frames > 196 for p in pairs)
+    settings = CompoundSettings(repeats=1, pairs=16, sampling=FAST, modes=("amd", "interpolation"))
+    result = evaluate_compound(checkpoint, space, pairs, settings)
+    assert set(result.rows) == {"truth", "amd", "interpolation"}
+    assert result.pairs_used == 16
+    real, amd_row = result.rows["truth"], result.rows["amd"]
+    assert amd_row.seams.peak_jerk > 2 * real.seams.peak_jerk
+    assert amd_row.seams.skating_ratio > real.seams.skating_ratio
+    assert len(real.seams.jerk_curve) == 2 * settings.window + 1
+    assert real.single.metrics["r_precision_top3"].mean > amd_row.single.metrics["r_precision_top3"].mean
+
+
+def test_report_writes_tables_plots_and_numbers(tmp_path, single):
+    results = EvaluationResults({"model": "untrained", "steps": 2, "sampler": "amd", "guidance": 2.5}, single=single)
+    readme = write_report(tmp_path / "report", results)
+    text = readme.read_text()
+    truth, model = single
+    assert "| **Real motion** |" in text and "| untrained |" in text
+    assert truth.metrics["r_precision_top3"].format() in text
+    image = Image.open(tmp_path / "report" / "per_label_r_precision.png")
+    assert image.size[0] > 300 and image.size[1] > 200
+    saved = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert saved["single"][1]["metrics"]["fid"]["mean"] == pytest.approx(model.metrics["fid"].mean)
+
+
+def test_amd_eval_command_writes_a_report_and_refuses_missing_data(tmp_path, folder, checkpoint, capsys):
+    code = amd(["eval", "--model", str(checkpoint.path), "--data", str(folder), "--report", str(tmp_path / "r"),
+                "--repeats", "1", "--steps", "1", "--mm-runs", "0", "--only", "duration"])
+    assert code == 0
+    text = (tmp_path / "r" / "README.md").read_text()
+    assert "4-fold cross-validation" in text and "Brier" in text
+    assert amd(["eval", "--model", str(checkpoint.path), "--data", str(tmp_path / "none"), "--only", "duration"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert amd(["eval", "--model", str(checkpoint.path), "--data", str(folder), "--repeats", "0"]) == 2
+    assert "--repeats must be at least 1" in capsys.readouterr().err
