@@ -1,8 +1,8 @@
 """Compound motion (the paper's Table 5): AMD against the Joint, Interpolation and Fill baselines.
 
 On held-out pairs of consecutive segments (the test split of the pairs file), each mode makes
-both segments from their captions at the real lengths through `generate_compound`, the code
-the studio runs. Every segment is scored by the single-segment metrics against its own
+both segments from their captions at the real lengths, as `amd_core.generation.baselines`
+does, but for all pairs in batches (`generate_pairs`). Every segment is scored by the single-segment metrics against its own
 caption (so 2 samples per pair), and each stitched two-segment motion by the seam metrics:
 peak jerk around the seam against the same window of the real transition, foot skating and
 ground penetration. The real pairs give the ground-truth row, computed the same way.
@@ -24,7 +24,7 @@ from amd_core.errors import InvalidInputError
 from amd_core.evaluation.dataset import EvalPair
 from amd_core.evaluation.metrics import GaussianStatistics, confidence_interval
 from amd_core.evaluation.protocol import EmbeddingSpace, RowResult, Samples, per_label_top3, score_run
-from amd_core.evaluation.sampling import SamplingSettings
+from amd_core.evaluation.sampling import Past, SamplingSettings, fill_seams, generate_segments
 from amd_core.evaluation.seams import SEAM_WINDOW, SeamSummary, TwoSegmentMotion
 from amd_core.features import LAYOUT, features_to_joints
 
@@ -105,14 +105,36 @@ def _captions(pairs: Sequence[EvalPair], rng: np.random.Generator) -> list[tuple
              p.current.captions[int(rng.integers(len(p.current.captions)))]) for p in pairs]
 
 
-def generate_pair(generator, captions: tuple[str, str], lengths: tuple[int, int], seed: int, mode: str) -> tuple[np.ndarray, np.ndarray]:
-    """Both segments of one pair in `mode`, through the studio's own generation code."""
-    from amd_core.generation.baselines import generate_compound
-    from amd_core.generation.requests import SegmentRequest, SegmentResult
+def generate_pairs(checkpoint, captions: Sequence[tuple[str, str]], lengths: Sequence[tuple[int, int]],
+                   modes: Sequence[str], settings: SamplingSettings, generator: torch.Generator
+                   ) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """Both segments of every pair in each mode, batched; the modes of `amd_core.generation.baselines`.
 
-    requests = [SegmentRequest(captions[0], lengths[0], seed), SegmentRequest(captions[1], lengths[1], seed + 1)]
-    results = [item for item in generate_compound(generator, requests, mode) if isinstance(item, SegmentResult)]
-    return results[0].features, results[1].features
+    The first segments of AMD and the two independent segments of Interpolation and Fill are
+    one set of generations, so the modes differ only in how they make what follows: the
+    comparison is paired, and cheaper.
+    """
+    from amd_core.generation.baselines import blend_seam, joint_prompt, seam_half_window
+
+    firsts = [c[0] for c in captions]
+    seconds = [c[1] for c in captions]
+    first = generate_segments(checkpoint, firsts, [n[0] for n in lengths], settings, generator)
+    made: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    if "amd" in modes:
+        past = [Past(caption, motion) for caption, motion in zip(firsts, first)]
+        second = generate_segments(checkpoint, seconds, [n[1] for n in lengths], settings, generator, past=past)
+        made["amd"] = list(zip(first, second))
+    joint_captions = [joint_prompt(list(pair)) for pair in captions]
+    if "joint" in modes:
+        whole = generate_segments(checkpoint, joint_captions, [a + b for a, b in lengths], settings, generator)
+        made["joint"] = [(motion[:a], motion[a:]) for motion, (a, b) in zip(whole, lengths)]
+    if "interpolation" in modes or "fill" in modes:
+        independent = list(zip(first, generate_segments(checkpoint, seconds, [n[1] for n in lengths], settings, generator)))
+        if "interpolation" in modes:
+            made["interpolation"] = [blend_seam(a, b, seam_half_window(len(a), len(b))) for a, b in independent]
+        if "fill" in modes:
+            made["fill"] = fill_seams(checkpoint, independent, joint_captions, settings, generator)
+    return {mode: made[mode] for mode in modes}
 
 
 def evaluate_compound(
@@ -123,8 +145,6 @@ def evaluate_compound(
     log: Callable[[str], None] | None = None,
 ) -> CompoundResult:
     """The compound table over the pairs that fit the model (see the module docstring)."""
-    from amd_core.generation.generator import Generator
-
     max_frames = min(checkpoint.model.config.max_frames, 196)
     # FID is measured against the segments of every held-out pair, the long ones included, so
     # the real row shows what leaving those out costs.
@@ -138,9 +158,6 @@ def evaluate_compound(
         raise InvalidInputError(
             f"only {len(kept)} test pairs fit the model's {max_frames} frames together; R-precision needs "
             "at least 16 pairs: build the dataset with more test pairs")
-    sampling = settings.sampling
-    generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
-                                          sampler=sampling.sampler, dtype=torch.bfloat16 if sampling.bf16 else None)
     real = segment_samples(kept)
     names = ("truth", *settings.modes)
     runs = {name: {key: [] for key in SINGLE_METRICS} for name in names}
@@ -151,12 +168,10 @@ def evaluate_compound(
         captions = _captions(kept, rng)
         samples = Samples([c for pair in captions for c in pair], real.groups, real.motions, real.labels)
         made = {"truth": [(p.previous.features, p.current.features) for p in kept]}
-        for mode in settings.modes:
-            made[mode] = [generate_pair(generator, captions[i], (p.previous.frames, p.current.frames),
-                                        settings.seed * 100_003 + 2 * (run * len(kept) + i), mode)
-                          for i, p in enumerate(kept)]
-            if log is not None:
-                log(f"compound run {run + 1}/{settings.repeats}: {MODE_NAMES[mode]} done")
+        made |= generate_pairs(checkpoint, captions, [(p.previous.frames, p.current.frames) for p in kept],
+                               settings.modes, settings.sampling, torch.Generator().manual_seed(settings.seed * 100_003 + run))
+        if log is not None:
+            log(f"compound run {run + 1}/{settings.repeats}: {', '.join(MODE_NAMES[m] for m in settings.modes)} generated")
         for name in names:
             flat = [segment for pair in made[name] for segment in pair]
             values, run_ranks = score_run(space, samples, flat, reference, np.random.default_rng([settings.seed, run, 4]),

@@ -132,3 +132,45 @@ def test_amd_eval_command_writes_a_report_and_refuses_missing_data(tmp_path, fol
     assert "does not exist" in capsys.readouterr().err
     assert amd(["eval", "--model", str(checkpoint.path), "--data", str(folder), "--repeats", "0"]) == 2
     assert "--repeats must be at least 1" in capsys.readouterr().err
+
+
+def test_batched_modes_reproduce_the_studios_own_generation(checkpoint):
+    """One pair made by the evaluation's batched code equals `generate_compound`'s, mode by mode."""
+    from amd_core.generation.baselines import blend_seam, generate_compound, joint_prompt, seam_half_window
+    from amd_core.generation.generator import Generator
+    from amd_core.generation.requests import SegmentRequest, SegmentResult
+    from amd_core.evaluation.sampling import Past, fill_seams
+
+    settings = SamplingSettings(steps=3)
+    studio = Generator.from_checkpoint(checkpoint, steps=3, guidance=settings.guidance, sampler=settings.sampler)
+    prompts, lengths, seed = ("a person walks forward", "someone bows politely"), (60, 72), 11
+    requests = [SegmentRequest(prompts[0], lengths[0], seed), SegmentRequest(prompts[1], lengths[1], seed + 1)]
+
+    def studio_pair(mode):
+        results = [i for i in generate_compound(studio, requests, mode) if isinstance(i, SegmentResult)]
+        return results[0].features, results[1].features
+
+    def seeded(value):
+        return torch.Generator().manual_seed(value)
+
+    first = generate_segments(checkpoint, [prompts[0]], [lengths[0]], settings, seeded(seed))[0]
+    second = generate_segments(checkpoint, [prompts[1]], [lengths[1]], settings, seeded(seed + 1))[0]
+    after = generate_segments(checkpoint, [prompts[1]], [lengths[1]], settings, seeded(seed + 1),
+                              past=[Past(prompts[0], first)])[0]
+    whole = generate_segments(checkpoint, [joint_prompt(list(prompts))], [sum(lengths)], settings, seeded(seed))[0]
+    filled = fill_seams(checkpoint, [(first, second)], [joint_prompt(list(prompts))], settings, seeded(seed + 1))[0]
+    ours = {
+        "amd": (first, after),
+        "joint": (whole[: lengths[0]], whole[lengths[0]:]),
+        "interpolation": blend_seam(first, second, seam_half_window(*lengths)),
+        "fill": filled,
+    }
+    for mode, (a, b) in ours.items():
+        theirs = studio_pair(mode)
+        np.testing.assert_allclose(a, theirs[0], atol=1e-5, err_msg=mode)
+        np.testing.assert_allclose(b, theirs[1], atol=1e-5, err_msg=mode)
+    # Fill changes only the window around the seam.
+    half = seam_half_window(*lengths)
+    np.testing.assert_array_equal(filled[0][: lengths[0] - half], first[: lengths[0] - half])
+    np.testing.assert_array_equal(filled[1][half:], second[half:])
+    assert not np.allclose(filled[1][:half], second[:half])
