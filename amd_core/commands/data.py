@@ -1,4 +1,7 @@
-"""`amd data build`: make a HumanML3D-format training folder from real motion capture."""
+"""`amd data build`: make a HumanML3D-format training folder from real motion capture.
+
+`amd data music`: add synthesised music under the folder's rhythmic motion (music-dance pairs).
+"""
 
 from __future__ import annotations
 
@@ -30,6 +33,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     build.add_argument("--no-progress", action="store_true", help="no progress bar")
     build.set_defaults(func=run_build)
 
+    music = actions.add_parser(
+        "music",
+        help="synthesise music on the beats of a dataset's rhythmic motion (music-dance training pairs)",
+        description="For every rhythmic motion (walks, runs, waves, dances) of a HumanML3D-format folder, "
+        "synthesise tracks whose beats land on the motion's kinematic beats and write their 438-d features "
+        "(music_features/, music.jsonl, MusicMean/MusicStd.npy) into the folder.",
+    )
+    music.add_argument("--data", required=True, type=Path, help="the dataset folder (from `amd data build`)")
+    music.add_argument("--seed", type=int, default=0, help="seed of the synthesis (default 0)")
+    music.add_argument("--tracks-per-motion", type=int, default=2, help="tracks per motion, each of its own seed")
+    music.add_argument("--audio", action="store_true", help="also write each track as music/NAME__sK.wav")
+    music.add_argument("--limit", type=int, default=None, help="only the first N rhythmic motions")
+    music.add_argument("--no-progress", action="store_true", help="no progress bar")
+    music.set_defaults(func=run_music)
+
 
 def run_build(args: argparse.Namespace) -> int:
     from amd_core.data.build import build_dataset  # heavy imports only when the command runs
@@ -43,4 +61,22 @@ def run_build(args: argparse.Namespace) -> int:
     )
     print(summary.table())
     print(f"written to {args.out} in {time.perf_counter() - started:.1f} s")
+    return 0
+
+
+def run_music(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from amd_core.data.music import build_music_pairs
+
+    started = time.perf_counter()
+    with tqdm(desc="amd data music", unit="motion", disable=args.no_progress) as bar:
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        summary = build_music_pairs(args.data, args.tracks_per_motion, args.seed, audio=args.audio,
+                                    limit=args.limit, progress=progress)
+    print(summary.table())
+    print(f"written to {args.data} in {time.perf_counter() - started:.1f} s")
     return 0

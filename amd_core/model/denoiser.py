@@ -146,6 +146,10 @@ class AmdDenoiser(nn.Module):
         self.out_norm = nn.LayerNorm(d)
         self.motion_out = nn.Linear(d, config.feature_dim)
         if config.music_dim > 0:
+            # The raw librosa features span very different scales (MFCC in the hundreds,
+            # tempogram in 0..1): the model keeps its training set's statistics to whiten them.
+            self.register_buffer("music_mean", torch.zeros(config.music_dim))
+            self.register_buffer("music_std", torch.ones(config.music_dim))
             self.music_in = nn.Linear(config.music_dim, d)
             nn.init.zeros_(self.music_in.weight)
             nn.init.zeros_(self.music_in.bias)
@@ -216,8 +220,20 @@ class AmdDenoiser(nn.Module):
             use_music = use_music & (draw >= self.config.music_mask_prob)
         if not bool(use_music.any()):
             return None
-        projected = self.music_in(cond.music)
+        projected = self.music_in((cond.music - self.music_mean) / self.music_std)
         return projected * use_music[:, None, None].to(projected.dtype)
+
+    def set_music_statistics(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Per-feature mean and std of the training music, used to whiten the music input."""
+        if self.config.music_dim == 0:
+            raise InvalidInputError("this model takes no music (music_dim=0)")
+        mean = torch.as_tensor(mean, dtype=torch.float32).reshape(-1)
+        std = torch.as_tensor(std, dtype=torch.float32).reshape(-1)
+        if mean.shape != (self.config.music_dim,) or std.shape != (self.config.music_dim,):
+            raise InvalidInputError(
+                f"music statistics must have {self.config.music_dim} values each, got {tuple(mean.shape)}, {tuple(std.shape)}")
+        self.music_mean.copy_(mean)
+        self.music_std.copy_(torch.clamp(std, min=1e-3))
 
     def denoise(self, x_t: torch.Tensor, t: torch.Tensor, context: DenoiserContext) -> torch.Tensor:
         """x0 estimate (B,F,263) for noisy motion x_t at integer timesteps t (B,)."""
