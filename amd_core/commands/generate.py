@@ -2,6 +2,11 @@
 
     amd generate "a person walks forward" "a person waves" --out take.bvh
     amd generate "p1" "p2" --frames 80 auto --seed 3 --steps 50 --mode fill --out take.npy
+    amd generate --music song.mp3 --start 30 --seconds 20 --model dance --out dance.bvh
+    amd generate "a person dances happily" --music song.wav --model dance --out dance.npy
+
+With --music the song's excerpt is cut into segments of about 6 s, each conditioned on the
+music under it (and on the prompts, when given: one for all or one per segment).
 
 Outputs by suffix:
   .bvh      SMPL-22 BVH (amd_core.bvh.write_bvh), centimetres, 20 fps unless --fps
@@ -31,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="generate motion for a timeline of prompts",
         description="Generate one continuous motion from prompts, segment by segment, with the AMD model.",
     )
-    parser.add_argument("prompts", nargs="+", help="one prompt per segment, in order")
+    parser.add_argument("prompts", nargs="*", help="one prompt per segment, in order (optional with --music)")
     parser.add_argument("--out", required=True, type=Path, help="output file: .bvh, .npy or .amdproj")
     parser.add_argument("--frames", nargs="+", default=["auto"], metavar="N|auto",
                         help="frames per segment (40..196 at 20 fps) or 'auto'; one value for all or one per prompt")
@@ -44,6 +49,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast while sampling")
     parser.add_argument("--fps", type=int, default=20, help="BVH frame rate (20, 30 or 60)")
     parser.add_argument("--units", choices=("cm", "m", "mm"), default="cm", help="BVH units (default cm)")
+    parser.add_argument("--music", type=Path, default=None, metavar="SONG",
+                        help="dance to this song (WAV, FLAC, OGG or MP3) with a music model such as --model dance")
+    parser.add_argument("--start", type=float, default=0.0, help="with --music: where the excerpt starts, seconds")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="with --music: the excerpt's length in seconds (default: to the end of the song)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -103,8 +113,19 @@ def run(args: argparse.Namespace) -> int:
             f"--out {args.out}: the file must end in {', '.join(OUTPUT_SUFFIXES)} to say what to write")
     if not args.out.parent.is_dir():
         raise InvalidInputError(f"--out {args.out}: the folder {args.out.parent} does not exist")
-    frames = parse_frames(args.frames, len(args.prompts))
-    requests = [SegmentRequest(p, f, args.seed + i) for i, (p, f) in enumerate(zip(args.prompts, frames))]
+    dance = None
+    if args.music is not None:
+        from amd_core.generation.dance import dance_requests
+
+        if args.mode != "amd":
+            raise InvalidInputError(f"--music generates with the AMD model itself; drop --mode {args.mode}")
+        requests, dance = dance_requests(args.music, args.start, args.seconds, args.prompts or None, args.seed)
+        args.frames = [str(r.frames) for r in requests]
+    elif not args.prompts:
+        raise InvalidInputError("give at least one prompt, or a song with --music SONG")
+    else:
+        frames = parse_frames(args.frames, len(args.prompts))
+        requests = [SegmentRequest(p, f, args.seed + i) for i, (p, f) in enumerate(zip(args.prompts, frames))]
 
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(
@@ -123,4 +144,9 @@ def run(args: argparse.Namespace) -> int:
     _write(args.out, results, stitched, checkpoint, args)
     print(f"wrote {args.out}: {len(results)} segment(s), {stitched.frames} frames "
           f"({stitched.frames / 20:.1f} s) with {checkpoint.name}")
+    if dance is not None and len(dance.beat_frames):
+        from amd_core.generation.dance import dance_beat_align_score
+
+        print(f"music: {dance.tempo_bpm:.0f} bpm, {len(dance.beat_frames)} beats; "
+              f"Beat Align Score {dance_beat_align_score(stitched.joints, dance):.3f}")
     return 0

@@ -100,6 +100,16 @@ class Generator:
     def embed(self, prompts: Sequence[str]) -> torch.Tensor:
         return self.text_encoder.encode([check_prompt(p) for p in prompts]).embeddings.to(self.device)
 
+    @property
+    def takes_music(self) -> bool:
+        return getattr(self.model.config, "music_dim", 0) > 0
+
+    def _embed_or_none(self, prompt: str) -> tuple[torch.Tensor, bool]:
+        """The prompt's embedding, or zeros and False for an empty prompt (a music-only segment)."""
+        if prompt:
+            return self.embed([prompt]), True
+        return torch.zeros(1, self.model.config.text_dim, device=self.device), False
+
     def predict_duration(self, prompt: str) -> DurationEstimate:
         """The duration predictor's frames for `prompt`, with its distribution."""
         if self.duration_predictor is None:
@@ -114,12 +124,26 @@ class Generator:
         tail = np.asarray(previous.features[-self.past_frames :], dtype=np.float32)
         return self.normalizer.normalize(torch.from_numpy(tail)).to(self.device)[None]
 
-    def condition(self, prompt: str, frames: int, previous: SegmentResult | None) -> DenoiserCondition:
-        text = self.embed([prompt])
+    def condition(self, prompt: str, frames: int, previous: SegmentResult | None,
+                  music: np.ndarray | None = None) -> DenoiserCondition:
+        text, has_text = self._embed_or_none(prompt)
+        extra: dict[str, Any] = {}
+        if music is not None:
+            if not self.takes_music:
+                raise CheckpointError(
+                    "this model was trained without music: load a music model (e.g. --model dance) "
+                    "to generate from music")
+            extra["music"] = torch.from_numpy(np.asarray(music, dtype=np.float32)).to(self.device)[None]
+        elif not has_text:
+            raise InvalidInputError("the segment has neither a prompt nor music: give it one of them")
+        if not has_text:
+            extra["has_text"] = torch.zeros(1, dtype=torch.bool, device=self.device)
         if previous is None or self.past_frames == 0:
-            return DenoiserCondition.create(text, frames)
+            return DenoiserCondition.create(text, frames, **extra)
+        # A music-only previous segment has no prompt: its text is zeros, as in training.
+        prev_text, _ = self._embed_or_none(previous.prompt)
         return DenoiserCondition.create(
-            text, frames, prev_text=self.embed([previous.prompt]), prev_motion=self._past(previous)
+            text, frames, prev_text=prev_text, prev_motion=self._past(previous), **extra
         )
 
     def _check_frames(self, frames: int) -> None:
@@ -166,7 +190,7 @@ class Generator:
             duration = self.predict_duration(request.prompt)
             frames = duration.frames
         self._check_frames(frames)
-        cond = self.condition(request.prompt, frames, previous)
+        cond = self.condition(request.prompt, frames, previous, request.music)
         for item in self.sample_features(cond, request.seed, index):
             if isinstance(item, Progress):
                 yield item
@@ -195,3 +219,12 @@ class Generator:
                 if isinstance(item, SegmentResult):
                     previous = item
                 yield item
+
+    def generate_dance(self, song: Any, start: float = 0.0, seconds: float | None = None,
+                       prompts: Sequence[str] | None = None, seed: int = 0) -> Iterator[GenerationItem]:
+        """A dance to `song` (a path or `Audio`) from `start` for `seconds`, in ~6 s segments
+        generated autoregressively; see `amd_core.generation.dance`."""
+        from amd_core.generation.dance import dance_requests
+
+        requests, _ = dance_requests(song, start, seconds, prompts, seed)
+        return self.generate_timeline(requests)

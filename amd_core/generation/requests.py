@@ -36,17 +36,43 @@ def check_prompt(prompt: str) -> str:
     return prompt.strip()
 
 
+MUSIC_DIM = 438
+
+
 @dataclass(frozen=True)
 class SegmentRequest:
-    """One segment of a timeline: its prompt, its length in frames (None: predicted) and seed."""
+    """One segment of a timeline: its prompt, its length in frames (None: predicted) and seed.
+
+    `music` (F, 438), the music features under the segment (one row per frame, see
+    `amd_core.audio.features`), makes it a music segment for a model trained with music: its
+    length is then the music's, and the prompt may be empty ("music only").
+    """
 
     prompt: str
     frames: int | None = None
     seed: int = 0
+    music: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "prompt", check_prompt(self.prompt))
-        object.__setattr__(self, "frames", check_frames(self.frames))
+        if self.music is not None:
+            music = np.asarray(self.music, dtype=np.float32)
+            if music.ndim != 2 or music.shape[1] != MUSIC_DIM:
+                raise InvalidInputError(
+                    f"the music of a segment must be (frames, {MUSIC_DIM}) features, got shape {music.shape}; "
+                    "compute them with amd_core.audio.features.music_features at 20 fps")
+            if not np.isfinite(music).all():
+                raise InvalidInputError("the music features of the segment contain NaN or infinite values")
+            if self.frames is not None and self.frames != len(music):
+                raise InvalidInputError(
+                    f"the segment asks for {self.frames} frames but its music covers {len(music)}: "
+                    "cut the music to the segment or leave frames unset")
+            object.__setattr__(self, "music", music)
+            object.__setattr__(self, "frames", check_frames(len(music)))
+            prompt = self.prompt.strip() if isinstance(self.prompt, str) else self.prompt
+            object.__setattr__(self, "prompt", check_prompt(prompt) if prompt else "")
+        else:
+            object.__setattr__(self, "prompt", check_prompt(self.prompt))
+            object.__setattr__(self, "frames", check_frames(self.frames))
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidInputError(f"the seed must be a whole number >= 0, got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))

@@ -20,12 +20,20 @@ from amd_core.model.condition import DenoiserCondition
 
 @dataclass(frozen=True)
 class TrainingItem:
-    """One sample: normalised motion (F, 263) and its caption, with the previous segment's."""
+    """One sample: normalised motion (F, 263) and its caption, with the previous segment's.
+
+    A music sample also has the music features under its frames (F, 438); `has_text` False
+    makes it "music only" (its caption is then not shown to the model), and a previous
+    segment without a caption (`prev_caption` None) gets a zero previous-text embedding, as
+    the generator passes for a music-only previous segment.
+    """
 
     motion: np.ndarray
     caption: str
     prev_motion: np.ndarray | None = None
     prev_caption: str | None = None
+    music: np.ndarray | None = None
+    has_text: bool = True
 
 
 @dataclass(frozen=True)
@@ -62,12 +70,23 @@ def assemble_batch(
             prev[row, past_frames - len(tail) :] = tail
             prev_mask[row, past_frames - len(tail) :] = True
             has_past[row] = True
-            prev_rows[row] = caption_rows[item.prev_caption]
+            if item.prev_caption is not None:
+                prev_rows[row] = caption_rows[item.prev_caption]
     text = embeddings[torch.from_numpy(text_rows)]
     prev_text = torch.zeros_like(text)
     with_past = torch.from_numpy(has_past)
-    if bool(with_past.any()):
-        prev_text[with_past] = embeddings[torch.from_numpy(prev_rows[has_past])]
+    with_prev_text = prev_rows >= 0
+    if bool(with_prev_text.any()):
+        prev_text[torch.from_numpy(with_prev_text)] = embeddings[torch.from_numpy(prev_rows[with_prev_text])]
+    music, has_music = None, None
+    music_width = max((item.music.shape[-1] for item in items if item.music is not None), default=0)
+    if music_width:
+        music_np = np.zeros((batch, frames, music_width), dtype=np.float32)
+        for row, item in enumerate(items):
+            if item.music is not None:
+                music_np[row, : len(item.music)] = item.music
+        music = torch.from_numpy(music_np)
+        has_music = torch.tensor([item.music is not None for item in items])
     cond = DenoiserCondition(
         text=text,
         prev_text=prev_text,
@@ -76,6 +95,9 @@ def assemble_batch(
         prev_mask=torch.from_numpy(prev_mask),
         has_past=with_past,
         drop=torch.zeros(batch, dtype=torch.bool),
+        music=music,
+        has_music=has_music,
+        has_text=torch.tensor([item.has_text for item in items]),
     )
     return TrainingBatch(torch.from_numpy(x0), cond)
 

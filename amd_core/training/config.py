@@ -43,6 +43,13 @@ class TrainingConfig:
     pair_fraction: float = 0.5
     min_frames: int = 40
     max_frames: int = 196
+    # Share of samples that are music segments (needs `amd data music` and a model with
+    # music_dim > 0); of those, the share without text ("music only").
+    music_fraction: float = 0.0
+    music_only_fraction: float = 0.5
+    # Start from the denoiser weights of a checkpoint folder or of a training run's state
+    # (fine-tuning); layers the source lacks (e.g. the music layer) keep their initial values.
+    init_from: str | None = None
     seed: int = 0
     bf16: bool = False
     log_every: int = 10
@@ -60,6 +67,9 @@ class TrainingConfig:
             raise InvalidInputError(
                 f"training config: pair_fraction must lie in 0..1, got {self.pair_fraction}"
             )
+        for name in ("music_fraction", "music_only_fraction"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise InvalidInputError(f"training config: {name} must lie in 0..1, got {getattr(self, name)}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise InvalidInputError(f"training config: ema_decay must lie in [0, 1), got {self.ema_decay}")
         if self.learning_rate <= 0:

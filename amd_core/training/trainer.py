@@ -32,6 +32,7 @@ from amd_core.training.batches import SegmentPool, TrainingBatch, assemble_batch
 from amd_core.training.config import TrainingConfig
 from amd_core.training.data_source import TrainingData, load_training_data
 from amd_core.training.ema import WeightAverage
+from amd_core.training.music_source import MusicPool, load_music_pools, sample_music_items
 from amd_core.training.state import has_state, load_state, save_state
 from amd_core.training.text_cache import TextEmbeddingTable, cached_text_embeddings
 
@@ -75,15 +76,46 @@ def _autocast(device: torch.device, enabled: bool):
 
 
 def _batch(pool: SegmentPool, table: TextEmbeddingTable, rows: dict[str, int], config: TrainingConfig,
-           past_frames: int, generator: torch.Generator, device: torch.device) -> TrainingBatch:
-    items = sample_items(pool, config.batch_size, config.pair_fraction, config.min_frames,
+           past_frames: int, generator: torch.Generator, device: torch.device,
+           music: MusicPool | None = None) -> TrainingBatch:
+    music_count = 0
+    if music and config.music_fraction > 0:
+        music_count = int((torch.rand(config.batch_size, generator=generator) < config.music_fraction).sum())
+    items = sample_items(pool, config.batch_size - music_count, config.pair_fraction, config.min_frames,
                          config.max_frames, generator)
+    if music_count:
+        items += sample_music_items(music, music_count, config.min_frames, config.max_frames,
+                                    config.pair_fraction, config.music_only_fraction, generator)
     return assemble_batch(items, rows, table.embeddings, past_frames).to(device)
+
+
+def _load_initial_weights(model: AmdDenoiser, source: str) -> None:
+    """Fine-tuning: the denoiser weights of a checkpoint folder or a training run's state."""
+    path = Path(source)
+    if has_state(path):
+        state = load_state(path, 0)
+        weights = state.ema if state.ema is not None else state.model
+    elif (path / "config.json").is_file() or not path.exists():
+        from amd_core.checkpoint import load_checkpoint
+
+        weights = load_checkpoint(source, load_text_encoder=False).denoiser.state_dict()
+    else:
+        raise InvalidInputError(f"init_from={source!r} is neither a checkpoint folder nor a training run's folder")
+    try:
+        missing, unexpected = model.load_state_dict(weights, strict=False)
+    except RuntimeError as error:
+        raise CheckpointError(f"init_from={source!r}: its weights do not fit this architecture ({error})") from None
+    new_only = [k for k in missing if not k.startswith("music_")]
+    if new_only or unexpected:
+        raise CheckpointError(
+            f"init_from={source!r}: its weights do not fit this architecture (missing {new_only[:3]}, "
+            f"unexpected {list(unexpected)[:3]}); fine-tune from a model of the same sizes")
 
 
 def validation_loss(model: AmdDenoiser, data: SegmentPool, table: TextEmbeddingTable,
                     rows: dict[str, int], config: TrainingConfig, schedule: GaussianSchedule,
-                    weights: LossWeights, device: torch.device, bf16: bool) -> float:
+                    weights: LossWeights, device: torch.device, bf16: bool,
+                    music: MusicPool | None = None) -> float:
     """Mean total loss over `config.val_batches` fixed batches of the validation split."""
     generator = torch.Generator().manual_seed(_VALIDATION_SEED)
     was_training = model.training
@@ -92,7 +124,7 @@ def validation_loss(model: AmdDenoiser, data: SegmentPool, table: TextEmbeddingT
     try:
         with torch.no_grad():
             for _ in range(config.val_batches):
-                batch = _batch(data, table, rows, config, model.config.max_past_frames, generator, device)
+                batch = _batch(data, table, rows, config, model.config.max_past_frames, generator, device, music)
                 with _autocast(device, bf16):
                     terms = training_losses(model, schedule, batch.x0, batch.cond, weights, generator)
                 total += float(terms["total"])
@@ -126,6 +158,11 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
             f"--resume was given but {out_dir} holds no training state: train without --resume first")
     out_dir.mkdir(parents=True, exist_ok=True)
     data = load_training_data(data_dir, min_frames=config.min_frames)
+    music = load_music_pools(data_dir, data.normalizer, config.min_frames) if config.music_fraction > 0 else None
+    if config.music_fraction > 0 and (music is None or not music.train):
+        raise InvalidInputError(
+            f"music_fraction={config.music_fraction} but {data_dir} has no music segments: "
+            "run `amd data music --data DIR` first, or set music_fraction to 0")
 
     encoder = make_text_encoder(config.text_encoder)
     # Rank 0 fills the disk cache first; the others then read it instead of encoding again.
@@ -137,8 +174,15 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     rows = table.row_index()
 
     model_config = model_config_for(config, table.dim)
+    if music is not None and model_config.music_dim == 0:
+        raise InvalidInputError(
+            "music_fraction > 0 needs a model that takes music: add \"music_dim\": 438 to the model settings")
     torch.manual_seed(config.seed)  # identical initial weights on every rank
     model = AmdDenoiser(model_config).to(device)
+    if config.init_from and not resume:
+        _load_initial_weights(model, config.init_from)
+    if music is not None:
+        model.set_music_statistics(torch.from_numpy(music.mean), torch.from_numpy(music.std))
     ema = WeightAverage(model, config.ema_decay) if config.ema_decay > 0 else None
     optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate,
                                   weight_decay=config.weight_decay)
@@ -149,7 +193,8 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     if resume:
         state = load_state(out_dir, group.rank)
         saved_model = state.settings.get("model")
-        if saved_model is not None and saved_model != model_config.to_dict():
+        # Compared as configs, so settings added later with their defaults still match.
+        if saved_model is not None and DenoiserConfig.from_dict(saved_model) != model_config:
             raise CheckpointError(
                 f"the state in {out_dir} was trained with another architecture ({saved_model}); "
                 "resume with the config it was started with, or train into a new --out folder")
@@ -189,7 +234,8 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     while step < config.steps:
         for param_group in optimizer.param_groups:
             param_group["lr"] = learning_rate_at(config, step)
-        batch = _batch(data.train, table, rows, config, model_config.max_past_frames, batch_rng, device)
+        batch = _batch(data.train, table, rows, config, model_config.max_past_frames, batch_rng, device,
+                       music.train if music is not None else None)
         with _autocast(device, config.bf16):
             terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng)
         loss = terms["total"]
@@ -215,7 +261,8 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         if group.is_main and (step % config.val_every == 0 or step == config.steps) and data.val.clips:
             val_model = ema.averaged if ema is not None else model
             history["val"].append([step, validation_loss(val_model, data.val, table, rows, config,
-                                                         schedule, weights, device, config.bf16)])
+                                                         schedule, weights, device, config.bf16,
+                                                         music.val if music is not None else None)])
             if progress is not None:
                 progress.write(f"step {step}: val loss {history['val'][-1][1]:.4f}")
         if step % config.checkpoint_every == 0 and step < config.steps:
