@@ -5,7 +5,9 @@
 Single segments (FID, R-precision, MultiModal distance, Diversity, MultiModality, each over
 repeated runs with a 95% interval, next to the real motion), compound motion (AMD against
 the Joint, Interpolation and Fill baselines, with seam jerk, foot skating and ground
-penetration), and the duration predictor's four-fold cross-validation. With --report, the
+penetration), and the duration predictor's four-fold cross-validation. A music model (or
+--only music) is also scored on music: Beat Align Score, FID_k and FID_g of music-only dances
+on the test split's synthesised tracks (`amd_core.evaluation.music`). With --report, the
 tables and plots go to DIR/README.md and PNG files beside it; the tables are printed too.
 """
 
@@ -42,8 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
     parser.add_argument("--sampler", default="amd", choices=("amd", "ddim"))
     parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
-    parser.add_argument("--only", action="append", choices=("single", "compound", "duration"),
-                        help="run only this part (repeatable); default: all three")
+    parser.add_argument("--only", action="append", choices=("single", "compound", "duration", "music"),
+                        help="run only this part (repeatable); default: all three, and music for a music model")
+    parser.add_argument("--music-dances", type=int, default=60, help="dances of the music part (default 60)")
     parser.add_argument("--limit", type=int, help="use at most this many test clips (a quick look)")
     parser.add_argument("--seed", type=int, default=0)
     parser.set_defaults(func=run)
@@ -67,6 +70,14 @@ def run(args: argparse.Namespace) -> int:
     if args.data is None:
         raise InvalidInputError(
             f"no dataset: pass --data DIR (a folder made by `amd data build`) or set ${DATA_ENV}")
+    parts = tuple(args.only) if args.only else ("single", "compound", "duration")
+    if args.only is None and _takes_music(args.model):
+        parts += ("music",)
+    if "music" in parts:
+        _music_part(args)
+    parts = tuple(p for p in parts if p != "music")
+    if not parts:
+        return 0
     sampling = SamplingSettings(steps=args.steps, guidance=args.guidance, sampler=args.sampler, bf16=args.bf16)
     plan = EvaluationPlan(
         model=args.model,
@@ -76,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
                                   seed=args.seed, sampling=sampling),
         compound=CompoundSettings(repeats=args.compound_repeats, pairs=args.compound_pairs, seed=args.seed,
                                   sampling=sampling),
-        parts=tuple(args.only) if args.only else ("single", "compound", "duration"),
+        parts=parts,
         limit=args.limit,
     )
     results = run_evaluation(plan, log=lambda line: print(line, file=sys.stderr, flush=True))
@@ -89,3 +100,37 @@ def run(args: argparse.Namespace) -> int:
     if args.report is not None:
         print(f"report written to {write_report(args.report, results)}")
     return 0
+
+
+def _takes_music(model: str) -> bool:
+    from amd_core.checkpoint import find_checkpoint, read_verified_config
+
+    try:
+        return int(read_verified_config(find_checkpoint(model)).denoiser.get("music_dim", 0)) > 0
+    except Exception:  # an unreadable checkpoint is reported by the evaluation itself
+        return False
+
+
+def _music_part(args: argparse.Namespace):
+    """The music metrics, printed now and written to REPORT/music.md and music.json."""
+    import json
+
+    import torch
+
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.evaluation.music import evaluate_music, music_table
+    from amd_core.generation.generator import Generator
+
+    _positive("music-dances", args.music_dances)
+    generator = Generator.from_checkpoint(
+        load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
+        dtype=torch.bfloat16 if args.bf16 else None)
+    result = evaluate_music(generator, args.data, limit=args.music_dances, seed=args.seed,
+                            log=lambda line: print(line, file=sys.stderr, flush=True))
+    table = music_table(result)
+    print(table)
+    if args.report is not None:
+        args.report.mkdir(parents=True, exist_ok=True)
+        (args.report / "music.md").write_text(f"# Music ({args.model})\n\n{table}\n", encoding="utf-8")
+        (args.report / "music.json").write_text(json.dumps(result.to_dict(), indent=2), encoding="utf-8")
+    return result

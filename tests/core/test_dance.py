@@ -152,3 +152,19 @@ def test_amd_generate_music_writes_the_dance(dance_model, tmp_path, capsys):
     assert code == 0
     assert np.load(out).shape == (160, 22, 3)
     assert "Beat Align Score" in capsys.readouterr().out
+
+
+def test_music_evaluation_scores_dances_against_shuffled_and_real_motion(dataset, dance_model):
+    from amd_core.evaluation.music import evaluate_music, music_table
+
+    generator = Generator.from_checkpoint(load_checkpoint(dance_model), steps=STEPS)
+    result = evaluate_music(generator, dataset, split="train", limit=None)
+    assert result.dances == 2
+    for value in (result.beat_align, result.beat_align_shuffled, result.beat_align_real):
+        assert 0.0 <= value.mean <= 1.0
+    assert result.beat_align_real.mean > 0.9  # the tracks were made on the real motion's beats
+    assert np.isfinite([result.fid_k, result.fid_g]).all()
+    assert "Beat Align Score" in music_table(result)
+    text_generator = Generator.from_checkpoint(load_checkpoint(dance_model.parent / "text"), steps=STEPS)
+    with pytest.raises(InvalidInputError, match="takes no music"):
+        evaluate_music(text_generator, dataset, split="train")
