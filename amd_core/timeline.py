@@ -62,7 +62,8 @@ class Take:
     created: float = field(default_factory=time.time)
 
     def __post_init__(self) -> None:
-        features = np.ascontiguousarray(self.features, dtype=np.float32)
+        # Always a private copy: freezing the caller's array would change it under their feet.
+        features = np.array(self.features, dtype=np.float32, copy=True, order="C")
         if features.ndim != 2 or features.shape[1] != FEATURE_DIM or features.shape[0] < 1:
             raise InvalidInputError(
                 f"a take needs features of shape (F, {FEATURE_DIM}), got {features.shape}; "

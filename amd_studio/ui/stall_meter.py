@@ -22,13 +22,14 @@ class StallMeter(QObject):
         self._last = 0.0
         self.longest = 0.0  # seconds
         self.ticks = 0
+        self.stalls: list[float] = []  # every gap beyond the interval, for percentiles
 
     @property
     def running(self) -> bool:
         return self._timer.isActive()
 
     def start(self) -> None:
-        self.longest, self.ticks = 0.0, 0
+        self.longest, self.ticks, self.stalls = 0.0, 0, []
         self._last = time.perf_counter()
         self._timer.start()
 
@@ -39,6 +40,8 @@ class StallMeter(QObject):
 
     def _tick(self) -> None:
         now = time.perf_counter()
-        self.longest = max(self.longest, now - self._last - self.interval)
+        stall = now - self._last - self.interval
+        self.longest = max(self.longest, stall)
+        self.stalls.append(stall)
         self._last = now
         self.ticks += 1

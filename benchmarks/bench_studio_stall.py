@@ -1,0 +1,109 @@
+"""How long the studio's GUI thread stalls while the model generates (target: under 50 ms).
+
+Opens the main window on a virtual X server, measures the event loop's gaps with a 5 ms
+heartbeat while idle (the machine's own noise) and while generating a three-prompt timeline
+at several step counts, and prints a table. Run: .venv/bin/python benchmarks/bench_studio_stall.py
+[--model NAME] [--steps 10 50]. Without --model it uses the default model, or untrained weights
+of the real architecture when no default is installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default="default")
+    parser.add_argument("--steps", type=int, nargs="+", default=[10, 50])
+    parser.add_argument("--idle-seconds", type=float, default=3.0)
+    args = parser.parse_args()
+
+    from pyvirtualdisplay import Display
+
+    display = None
+    if not os.environ.get("DISPLAY"):
+        display = Display(size=(1600, 1000), color_depth=24)
+        display.start()
+    os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
+    try:
+        run(args)
+    finally:
+        if display is not None:
+            display.stop()
+
+
+def run(args) -> None:
+    import tempfile
+
+    import numpy as np
+    from PySide6.QtCore import QEventLoop, QSettings
+    from PySide6.QtGui import QSurfaceFormat
+    from PySide6.QtWidgets import QApplication
+
+    from amd_core.timeline import Timeline
+    from amd_studio.ui.app import resolve_model
+    from amd_studio.ui.main_window import MainWindow
+    from amd_studio.ui.viewport import gl_format
+    from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
+
+    QSurfaceFormat.setDefaultFormat(gl_format())
+    app = QApplication.instance() or QApplication([])
+    model, note = resolve_model(args.model)
+    if note:
+        print(note)
+    folder = tempfile.mkdtemp()
+    rows = []
+    for steps in args.steps:
+        loaded = checkpoint_loader(model, steps)()
+        timeline = Timeline()
+        for prompt in ("a person walks forward", "then bows politely", "then waves the right hand"):
+            timeline.add(prompt, frames=120)
+        window = MainWindow(timeline, GeneratorHolder(lambda loaded=loaded: loaded),
+                            QSettings(f"{folder}/s.ini", QSettings.Format.IniFormat), f"{folder}/autosave",
+                            model_name=loaded.name)
+        window.resize(1280, 800)
+        window.show()
+        wait(app, 1.0)
+        meter = window.stall_meter
+        if not rows:
+            meter.start()
+            wait(app, args.idle_seconds)
+            meter.stop()
+            rows.append(("idle (no generation)", args.idle_seconds, meter.ticks, list(meter.stalls), meter.longest))
+        started = time.perf_counter()
+        loop = QEventLoop()
+        window.generation.busy_changed.connect(lambda busy: None if busy else loop.quit())
+        window.generation.generate_all()
+        loop.exec()
+        rows.append((f"generate 3 x 6 s, {steps} steps", time.perf_counter() - started, meter.ticks,
+                     list(meter.stalls), meter.longest))
+        window.generation.shutdown()
+        window.undo_stack.setClean()  # no "save changes?" question at close
+        window.close()
+        window.deleteLater()
+        wait(app, 0.2)
+
+    load = os.getloadavg()[0]
+    print(f"\nGUI thread stalls (5 ms heartbeat); machine load average {load:.1f} on {os.cpu_count()} cores")
+    print(f"| {'what':34} | {'wall s':>7} | {'ticks':>6} | {'p50 ms':>7} | {'p99 ms':>7} | {'longest ms':>10} |")
+    print(f"|{'-' * 36}|{'-' * 9}|{'-' * 8}|{'-' * 9}|{'-' * 9}|{'-' * 12}|")
+    for label, wall, ticks, stalls, longest in rows:
+        stalls = np.asarray(stalls or [0.0]) * 1000
+        print(f"| {label:34} | {wall:7.2f} | {ticks:6d} | {np.percentile(stalls, 50):7.1f} | "
+              f"{np.percentile(stalls, 99):7.1f} | {1000 * longest:10.1f} |")
+
+
+def wait(app, seconds: float) -> None:
+    """Run the real event loop for `seconds`."""
+    from PySide6.QtCore import QEventLoop, QTimer
+
+    loop = QEventLoop()
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec()
+
+
+if __name__ == "__main__":
+    main()
