@@ -45,6 +45,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     music.add_argument("--tracks-per-motion", type=int, default=2, help="tracks per motion, each of its own seed")
     music.add_argument("--audio", action="store_true", help="also write each track as music/NAME__sK.wav")
     music.add_argument("--limit", type=int, default=None, help="only the first N rhythmic motions")
+    music.add_argument("--reuse", action="store_true",
+                       help="keep the feature files an interrupted run with the same --seed already wrote")
+    music.add_argument("--only-existing", action="store_true",
+                       help="list only the tracks whose features exist (no synthesis; with --reuse's meaning)")
     music.add_argument("--no-progress", action="store_true", help="no progress bar")
     music.set_defaults(func=run_music)
 
@@ -76,7 +80,8 @@ def run_music(args: argparse.Namespace) -> int:
             bar.update(done - bar.n)
 
         summary = build_music_pairs(args.data, args.tracks_per_motion, args.seed, audio=args.audio,
-                                    limit=args.limit, progress=progress)
+                                    limit=args.limit, progress=progress, reuse=args.reuse,
+                                    only_existing=args.only_existing)
     print(summary.table())
     print(f"written to {args.data} in {time.perf_counter() - started:.1f} s")
     return 0

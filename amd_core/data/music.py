@@ -149,8 +149,12 @@ def rhythmic_motions(folder: str | Path) -> list[tuple[str, str]]:
     return chosen
 
 
-def make_track(joints: np.ndarray, seed: int, write_audio: Path | None = None):
-    """(features (F-1, 438), beat rows, tempo, pulse) of a track synthesised for `joints` (F, 22, 3)."""
+def make_track(joints: np.ndarray, seed: int, write_audio: Path | None = None, features: np.ndarray | None = None):
+    """(features (F-1, 438), beat rows, tempo, pulse) of a track synthesised for `joints` (F, 22, 3).
+
+    Given the `features` this track had before (same joints and seed), only its beats are
+    worked out again: they and the music depend on the seed alone, so the result is the same.
+    """
     from amd_core.audio.features import music_features
     from amd_core.audio.synthesis import beat_times_for_motion, synthesize_music
 
@@ -160,6 +164,10 @@ def make_track(joints: np.ndarray, seed: int, write_audio: Path | None = None):
     pulse = "half" if len(beats) >= 6 and rng.random() < 0.35 else "full"
     if pulse == "half":  # a slower pulse whose every beat still lands on a kinematic beat
         beats = beats[int(rng.integers(0, 2))::2]
+    beat_rows = tuple(int(round(t * FPS)) for t in beats if round(t * FPS) < rows)
+    tempo = 60.0 / float(np.median(np.diff(beats))) if len(beats) > 1 else 0.0
+    if features is not None and write_audio is None:
+        return features, beat_rows, tempo, pulse
     audio = synthesize_music(beats, rows / FPS, seed=int(rng.integers(0, 2**31)))
     if write_audio is not None:
         import soundfile
@@ -167,9 +175,7 @@ def make_track(joints: np.ndarray, seed: int, write_audio: Path | None = None):
         write_audio.parent.mkdir(parents=True, exist_ok=True)
         soundfile.write(str(write_audio), audio.samples, audio.sample_rate, subtype="PCM_16")
     analysis = music_features(audio, FPS, rows)
-    beat_rows = tuple(int(round(t * FPS)) for t in beats if round(t * FPS) < rows)
-    tempo = 60.0 / float(np.median(np.diff(beats))) if len(beats) > 1 else analysis.tempo_bpm
-    return analysis.features, beat_rows, tempo, pulse
+    return analysis.features, beat_rows, tempo or analysis.tempo_bpm, pulse
 
 
 def build_music_pairs(
@@ -179,8 +185,14 @@ def build_music_pairs(
     audio: bool = False,
     limit: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    reuse: bool = False,
+    only_existing: bool = False,
 ) -> MusicBuildSummary:
-    """Synthesise `seeds_per_motion` tracks under every rhythmic motion; see the module docstring."""
+    """Synthesise `seeds_per_motion` tracks under every rhythmic motion; see the module docstring.
+
+    `reuse` keeps the feature files an earlier (interrupted) build of the same seed wrote;
+    `only_existing` lists just those, without synthesising any more.
+    """
     folder = Path(folder)
     if seeds_per_motion < 1:
         raise InvalidInputError(f"seeds per motion must be at least 1, got {seeds_per_motion}")
@@ -201,8 +213,12 @@ def build_music_pairs(
         for k in range(seeds_per_motion):
             track_seed = seed * 1000 + k
             wav = folder / AUDIO_FOLDER / f"{name}__s{track_seed}.wav" if audio else None
+            path = features_dir / f"{name}__s{track_seed}.npy"
+            earlier = np.load(path) if (reuse or only_existing) and path.is_file() else None
+            if only_existing and earlier is None:
+                continue
             try:
-                features, beats, tempo, pulse = make_track(joints, _mix(seed, name, k), wav)
+                features, beats, tempo, pulse = make_track(joints, _mix(seed, name, k), wav, earlier)
             except InvalidInputError as error:
                 skipped[name] = str(error)
                 break

@@ -109,3 +109,15 @@ def test_amd_data_music_writes_the_pairs(tmp_path, shared_data, capsys):
     assert main(["data", "music", "--data", str(folder), "--tracks-per-motion", "1", "--no-progress"]) == 0
     assert len(read_music_tracks(folder)) == 3
     assert "tracks under 3 rhythmic motions" in capsys.readouterr().out
+
+
+def test_an_interrupted_build_is_listed_or_finished_from_its_files(tmp_path, shared_data):
+    folder = make_music_dataset(tmp_path / "hml", shared_data / "humanml3d_reference")
+    build_music_pairs(folder, seeds_per_motion=2, seed=0)
+    full = (folder / "music.jsonl").read_text()
+    (folder / "music_features" / "walk_b__s1.npy").unlink()
+    build_music_pairs(folder, seeds_per_motion=2, seed=0, only_existing=True)
+    assert [t.name for t in read_music_tracks(folder)] == ["walk_a__s0", "walk_a__s1", "walk_b__s0", "walk_c__s0",
+                                                          "walk_c__s1"]
+    build_music_pairs(folder, seeds_per_motion=2, seed=0, reuse=True)
+    assert (folder / "music.jsonl").read_text() == full
