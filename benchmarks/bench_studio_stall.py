@@ -44,11 +44,12 @@ def run(args) -> None:
     from PySide6.QtWidgets import QApplication
 
     from amd_core.timeline import Timeline
-    from amd_studio.ui.app import resolve_model
+    from amd_studio.ui.app import preload_model_libraries, resolve_model
     from amd_studio.ui.main_window import MainWindow
     from amd_studio.ui.viewport import gl_format
     from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
 
+    preload_model_libraries()
     QSurfaceFormat.setDefaultFormat(gl_format())
     app = QApplication.instance() or QApplication([])
     model, note = resolve_model(args.model)

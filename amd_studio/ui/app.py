@@ -14,6 +14,16 @@ EXAMPLE_PROJECT = REPO_ASSETS / "examples" / "first_steps.amdproj"
 UNTRAINED_NAME = "untrained-default-small"
 
 
+def preload_model_libraries() -> None:
+    """Import torch's compiler stack before any OpenGL context exists.
+
+    torch._dynamo (imported by transformers when the text encoder loads) loads triton, whose
+    bundled LLVM crashes the process when Mesa's software GL (llvmpipe, itself LLVM) was
+    initialised first. Loaded in this order, both work.
+    """
+    import torch._dynamo  # noqa: F401
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="amd-studio", description="AMD Studio: a timeline of prompts -> 3D motion.")
     parser.add_argument("project", nargs="?", type=Path, help="an .amdproj file to open")
@@ -59,6 +69,7 @@ def initial_timeline(path: Path | None) -> tuple[Timeline, Path | None]:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    preload_model_libraries()
     from PySide6.QtCore import QSettings
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication, QMessageBox

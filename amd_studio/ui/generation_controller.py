@@ -42,6 +42,8 @@ class GenerationController(QObject):
         self.holder = holder
         self._job: WorkerThread | None = None
         self._prediction: WorkerThread | None = None
+        # cancelled prediction jobs that have not returned yet (a model may be loading)
+        self._retiring: list[WorkerThread] = []
         self._last_preview = 0.0
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
@@ -76,7 +78,7 @@ class GenerationController(QObject):
         if self._job is not None:
             raise InvalidInputError("a generation is already running: cancel it (Esc) or wait for it")
         plan = plan_generation(self.editor.timeline, indices, seeds)
-        self._stop_prediction()  # generation predicts what it needs itself
+        self._retire_prediction()  # generation predicts what it needs itself
         self._run(plan)
 
     # ----- duration predictions for "auto" blocks
@@ -104,13 +106,23 @@ class GenerationController(QObject):
             self.editor.timeline.set_prediction(index, frames, distribution)
 
     def _on_prediction_done(self, _cancelled: bool) -> None:
-        self._stop_prediction()
+        worker = self.sender()
+        for job in [j for j in [self._prediction, *self._retiring] if j is not None]:
+            if job.worker is worker:
+                job.thread.quit()
+                job.thread.wait()  # it has returned from run(): only its event loop is left
+                job.worker.deleteLater()
+                if job is self._prediction:
+                    self._prediction = None
+                else:
+                    self._retiring.remove(job)
 
-    def _stop_prediction(self) -> None:
+    def _retire_prediction(self) -> None:
+        """Cancel the prediction job without waiting for it (it may be loading the model)."""
         job, self._prediction = self._prediction, None
         if job is not None:
-            job.stop()
-            job.worker.deleteLater()
+            job.worker.cancel()
+            self._retiring.append(job)
 
     def _run(self, plan: GenerationPlan) -> None:
         timeline = self.editor.timeline
@@ -140,7 +152,10 @@ class GenerationController(QObject):
 
     def shutdown(self) -> None:
         """Stop any job and join its thread (closing the window, or the end of a test)."""
-        self._stop_prediction()
+        for job in [j for j in [self._prediction, *self._retiring] if j is not None]:
+            job.stop()
+            job.worker.deleteLater()
+        self._prediction, self._retiring = None, []
         if self._job is not None:
             self._job.stop()
             self._on_job_done(True)

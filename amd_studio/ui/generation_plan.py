@@ -50,14 +50,35 @@ def held_result(segment: Segment, index: int) -> SegmentResult:
     return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features.copy())
 
 
-def request_for(segment: Segment, seed: int | None = None) -> SegmentRequest:
-    return SegmentRequest(segment.prompt, segment.frames, segment.seed if seed is None else seed)
+def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | None = None) -> SegmentRequest:
+    return SegmentRequest(segment.prompt, segment.frames if music is None else None,
+                          segment.seed if seed is None else seed, music=music)
+
+
+def music_for(timeline: Timeline, index: int, song) -> np.ndarray | None:
+    """The song's features under segment `index` when it follows the music, else None.
+
+    A segment on "auto" takes the length it shows (its prediction), so it ends where its
+    block ends on the timeline and the next segment's music starts there.
+    """
+    segment = timeline[index]
+    if not segment.follow_music:
+        return None
+    if song is None:
+        raise InvalidInputError(
+            f"segment {index + 1} follows the music, but the timeline has no song: add one to the audio lane "
+            "or turn 'follow music' off")
+    start = timeline.start_frames()[index]
+    return song.features_for(start, segment.frames or segment.display_frames)
 
 
 def plan_generation(
-    timeline: Timeline, indices: Iterable[int], seeds: dict[int, int] | None = None
+    timeline: Timeline, indices: Iterable[int], seeds: dict[int, int] | None = None, song=None
 ) -> GenerationPlan:
-    """Plan to (re)generate `indices` (locked ones are skipped); `seeds` overrides seeds."""
+    """Plan to (re)generate `indices` (locked ones are skipped); `seeds` overrides seeds.
+
+    `song` (an `amd_core.audio.track.SongAnalysis`) gives the music of segments that follow it.
+    """
     segments = timeline.segments
     wanted = sorted({i for i in indices if 0 <= i < len(segments) and not segments[i].locked})
     if not wanted:
@@ -78,7 +99,8 @@ def plan_generation(
     for index in range(first, last + 1):
         segment = segments[index]
         if index in wanted:
-            steps.append(PlanStep(index, segment.id, request_for(segment, seeds.get(index))))
+            steps.append(PlanStep(index, segment.id,
+                                  request_for(segment, seeds.get(index), music_for(timeline, index, song))))
         elif segment.take is not None:
             steps.append(PlanStep(index, segment.id, None, held_result(segment, index)))
         else:

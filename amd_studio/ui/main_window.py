@@ -110,8 +110,8 @@ class MainWindow(QMainWindow):
         # plots above the timeline, both as wide as the window so their time axes line up
         self.splitDockWidget(self.plots_dock, self.timeline_dock, Qt.Orientation.Vertical)
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.resizeDocks([self.inspector_dock], [360], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.plots_dock, self.timeline_dock], [230, 150], Qt.Orientation.Vertical)
+        self.resizeDocks([self.inspector_dock], [340], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.plots_dock, self.timeline_dock], [300, 150], Qt.Orientation.Vertical)
 
     def _dock(self, title: str, widget: QWidget, area) -> QDockWidget:
         dock = QDockWidget(title, self)

@@ -44,18 +44,25 @@ class MotionPlots(QWidget):
 
         self.graphics = pg.GraphicsLayoutWidget()
         self.graphics.setBackground((32, 33, 36))
-        self.speed = self.graphics.addPlot(row=0, col=0, title="joint speed (m/s)")
-        self.contacts = self.graphics.addPlot(row=1, col=0, title="foot contacts")
-        self.height_plot = self.graphics.addPlot(row=2, col=0, title="root height (m)")
+        self.speed = self.graphics.addPlot(row=0, col=0)
+        self.contacts = self.graphics.addPlot(row=1, col=0)
+        self.height_plot = self.graphics.addPlot(row=2, col=0)
         self.plots = (self.speed, self.contacts, self.height_plot)
         for plot in self.plots[1:]:
             plot.setXLink(self.speed)
-        for plot in self.plots:
+        # one shared time axis at the bottom; names on the left axes keep the plots tall
+        for plot, name in zip(self.plots, ("speed m/s", None, "root height m")):
             plot.showGrid(x=True, y=True, alpha=0.2)
             plot.setMouseEnabled(x=True, y=False)
-            plot.setLabel("bottom", "time (s)")
+            if name:  # the contact plot's ticks name its feet
+                plot.setLabel("left", name)
+            plot.getAxis("left").setWidth(70)
+        for plot in self.plots[:-1]:
+            plot.getAxis("bottom").setStyle(showValues=False)
+        self.height_plot.setLabel("bottom", "time (s)")
         self.speed.addLegend(offset=(-5, 5))
         self.contacts.getAxis("left").setTicks([[(i + 0.5, JOINT_NAMES[j]) for i, j in enumerate(FOOT_JOINTS)]])
+        self.contacts.setYRange(0, len(FOOT_JOINTS), padding=0.05)
         self.playheads = [pg.InfiniteLine(angle=90, pen=pg.mkPen((255, 70, 70), width=2)) for _ in self.plots]
         for plot, line in zip(self.plots, self.playheads):
             plot.addItem(line, ignoreBounds=True)

@@ -119,6 +119,13 @@ class TimelineEditor:
         self._edit("Lock segment" if locked else "Unlock segment",
                    lambda: self.timeline.set_locked(index, locked))
 
+    def set_follow_music(self, index: int, follow: bool) -> None:
+        self._edit("Follow music" if follow else "Stop following music",
+                   lambda: self.timeline.set_follow_music(index, follow))
+
+    def set_audio(self, path: str | None) -> None:
+        self._edit("Set song" if path else "Remove song", lambda: self.timeline.set_audio(path))
+
     def select_take(self, index: int, take_index: int) -> None:
         self._edit("Select take", lambda: self.timeline.select_take(index, take_index))
 

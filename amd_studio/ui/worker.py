@@ -63,6 +63,9 @@ class GeneratorHolder:
         self._factory = factory
         self._generator = None
         self._lock = threading.Lock()
+        # One model call at a time: generation and duration prediction run on different
+        # threads, and text tokenisers are not safe to share between threads.
+        self.use = threading.Lock()
 
     def get(self):
         with self._lock:
@@ -146,21 +149,26 @@ class GenerationWorker(QObject):
         self.segment_started.emit(step.segment_id, frames or 0)
         stream = generator.generate_segment(step.request, previous, step.index)
         try:
-            for item in stream:
-                if self._cancel.is_set():
-                    return None
-                if isinstance(item, Progress):
-                    joints = _placed_preview(prefix, item.preview_features)
-                    self.progress.emit(step.segment_id, item.step, item.total_steps, joints)
-                elif isinstance(item, SegmentResult):
-                    self.segment_finished.emit(step.segment_id, item)
-                    return item
+            with self._holder.use:
+                return self._consume(stream, step, prefix)
         except AmdError as error:
             self.segment_failed.emit(step.segment_id, str(error))
         except Exception as error:  # noqa: BLE001 - a broken model must not take the studio down
             self.segment_failed.emit(step.segment_id, f"{type(error).__name__}: {error}")
         finally:
             stream.close()
+        return None
+
+    def _consume(self, stream, step, prefix) -> SegmentResult | None:
+        for item in stream:
+            if self._cancel.is_set():
+                return None
+            if isinstance(item, Progress):
+                joints = _placed_preview(prefix, item.preview_features)
+                self.progress.emit(step.segment_id, item.step, item.total_steps, joints)
+            elif isinstance(item, SegmentResult):
+                self.segment_finished.emit(step.segment_id, item)
+                return item
         return None
 
 
@@ -200,7 +208,8 @@ class PredictionWorker(QObject):
             if self._cancel.is_set():
                 return
             try:
-                estimate = generator.predict_duration(prompt)
+                with self._holder.use:
+                    estimate = generator.predict_duration(prompt)
             except AmdError:
                 continue  # no duration predictor: the block keeps its default length
             distribution = list(zip(CLASS_FRAMES.tolist(), np.asarray(estimate.probabilities).tolist()))
@@ -229,10 +238,12 @@ class WorkerThread:
     def start(self) -> None:
         self.thread.start()
 
-    def stop(self, timeout_ms: int = 30_000) -> bool:
+    def stop(self) -> None:
+        """Cancel and join. The worker stops within one sampling step, but a model still
+        loading finishes loading first, so only call this where waiting is acceptable."""
         self.worker.cancel()
         self.thread.quit()
-        return self.thread.wait(timeout_ms)
+        self.thread.wait()
 
     @property
     def running(self) -> bool:
