@@ -95,7 +95,7 @@ def shoot(args, width: int, height: int) -> int:
     frame = args.frame
     if frame is None:
         frame = timeline.start_frames()[second] + timeline[second].display_frames / 2
-    window.selection.select(second)
+    window.selection.select(timeline.segment_at_frame(frame))
     window.playback.seek(frame)
     window.viewport.reset_view()
     wait(1500)  # let the camera settle on the character

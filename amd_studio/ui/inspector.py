@@ -155,6 +155,9 @@ class Inspector(QWidget):
                 self.prompt.setPlainText(segment.prompt)
             self.auto.setChecked(segment.frames is None)
             self.frames.setEnabled(segment.frames is not None)
+            if segment.source:  # an imported clip is as long as the clip
+                self.auto.setEnabled(False)
+                self.frames.setEnabled(False)
             self.frames.setValue(segment.frames if segment.frames is not None else segment.display_frames)
             self.seconds.setText(f"{segment.display_frames / FPS:.2f} s")
             if segment.predicted_frames is not None:

@@ -176,10 +176,9 @@ class MainWindow(QMainWindow):
 
         edit = bar.addMenu("&Edit")
         undo = self.undo_stack.createUndoAction(self, "&Undo")
-        undo.setShortcuts(QKeySequence.StandardKey.Undo)
         redo = self.undo_stack.createRedoAction(self, "&Redo")
-        redo.setShortcuts([QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")])
         for action, name in ((undo, "undo"), (redo, "redo")):
+            action.setShortcuts([QKeySequence(key) for key in SHORTCUTS[name][1]])
             action.setObjectName(name)
             edit.addAction(action)
             self.addAction(action)

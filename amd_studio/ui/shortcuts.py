@@ -25,7 +25,7 @@ SHORTCUTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "move_left": ("Move segment &earlier", ("Alt+Left",)),
     "move_right": ("Move segment &later", ("Alt+Right",)),
     "toggle_lock": ("Lock / unlock segment", ("L",)),
-    "auto_duration": ("Duration from the predictor (auto)", ("Shift+0",)),
+    "auto_duration": ("Duration from the predictor (auto)", ("Alt+D",)),
     "previous_take": ("Previous take", ("[",)),
     "next_take": ("Next take", ("]",)),
     # Generate
