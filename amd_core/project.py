@@ -72,6 +72,7 @@ def segment_to_json(segment: Segment) -> dict[str, Any]:
         "status": _status_to_json(segment),
         "active_take": segment.active_take,
         "source": segment.source,
+        "follow_music": segment.follow_music,
         "takes": [
             {
                 "seed": take.seed,
@@ -89,7 +90,7 @@ def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) ->
     document: dict[str, Any] = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
-        "settings": {"fps": settings.fps},
+        "settings": {"fps": settings.fps, "audio": settings.audio},
         "checkpoint": {"name": settings.model, "hash": settings.model_hash},
         "segments": [segment_to_json(segment) for segment in timeline.segments],
     }
@@ -232,6 +233,7 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str) -> Segment:
             takes=tuple(takes),
             active_take=get(raw, "active_take", (int, type(None)), where, default=None),
             source=get(raw, "source", (str, type(None)), where, default=None),
+            follow_music=get(raw, "follow_music", bool, where, default=False),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None
@@ -255,6 +257,7 @@ def timeline_from_json(document: Any, path: Path) -> Timeline:
         fps=reader.get(settings_raw, "fps", int, "settings", default=20),
         model=reader.get(checkpoint, "name", str, "checkpoint", default=Settings().model),
         model_hash=reader.get(checkpoint, "hash", str, "checkpoint", default=""),
+        audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
     )
     segments = [
         _segment_from_json(reader, raw, f"segments[{number}]")

@@ -111,6 +111,8 @@ class Segment:
     # Path of the clip this segment was imported from (a locked BVH clip), None when generated.
     source: str | None = None
     id: str = field(default_factory=new_segment_id)
+    # Generated to the song under it (the timeline's audio track) as well as to its prompt.
+    follow_music: bool = False
 
     def __post_init__(self) -> None:
         if self.frames is not None:
@@ -152,6 +154,8 @@ class Settings:
     model: str = DEFAULT_MODEL
     # Hash of the checkpoint the takes were made with, so a project can tell it changed.
     model_hash: str = ""
+    # The audio track: path of the song that starts with the timeline (None: no song).
+    audio: str | None = None
 
 
 @dataclass(frozen=True)
@@ -386,6 +390,26 @@ class Timeline:
             if updated.status.state is SegmentState.EMPTY:
                 updated = updated.replace(status=Status(SegmentState.DONE))
             self._edit_motion(index, updated)
+
+    def set_follow_music(self, index: int, follow: bool) -> None:
+        """Make a segment follow the song under it (a new condition: its motion goes stale)."""
+        segment = self[index]
+        if bool(follow) != segment.follow_music:
+            self._edit_inputs(index, segment.replace(follow_music=bool(follow)))
+
+    def set_audio(self, path: str | None) -> None:
+        """Put a song on the audio track (None removes it); segments following music go stale."""
+        if path == self._settings.audio:
+            return
+        self._settings = dataclasses.replace(self._settings, audio=path)
+        following = [i for i, s in enumerate(self._segments) if s.follow_music]
+        if following:
+            segments = list(self._segments)
+            for i in following:
+                segments[i] = _invalidated(segments[i])
+            self._set_segments(mark_stale_after(segments, following[0]), following[0])
+        self.settings_changed.emit()
+        self.changed.emit()
 
     def set_settings(self, settings: Settings) -> None:
         if settings != self._settings:
