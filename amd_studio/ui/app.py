@@ -99,7 +99,29 @@ def main(argv: list[str] | None = None) -> int:
     if note:
         window.statusBar().showMessage(note, 15000)
     offer_recovery(window)
+    sys.excepthook = unexpected_error_handler(window, sys.excepthook)
     return app.exec()
+
+
+def unexpected_error_handler(window, previous):
+    """A bug must not cost work: autosave at once, tell the user, keep the studio running."""
+
+    def handle(kind, error, trace):
+        previous(kind, error, trace)  # the traceback still goes to the terminal, for a report
+        if issubclass(kind, KeyboardInterrupt):
+            return
+        from amd_studio.ui import dialogs
+
+        saved = None
+        try:
+            saved = window.files.autosave(force=True)
+        except Exception:  # noqa: BLE001 - already handling an error; the message still shows
+            pass
+        where = f" Your work was autosaved to {saved}." if saved else ""
+        dialogs.show_error(window, "Unexpected error",
+                           f"{dialogs.describe(error)}\n\nThe studio keeps running.{where}")
+
+    return handle
 
 
 def offer_recovery(window) -> None:

@@ -184,10 +184,10 @@ class FileActions:
         menu.setEnabled(bool(self.recent()))
 
     # ----- autosave
-    def autosave(self) -> Path | None:
+    def autosave(self, force: bool = False) -> Path | None:
         """Write the autosave if anything changed since the last one (timer, or on demand)."""
         stack = self.window.undo_stack
-        if stack.isClean() or stack.index() == self._autosaved_index:
+        if stack.isClean() or (stack.index() == self._autosaved_index and not force):
             return None
         try:
             self._autosave_file = write_autosave(self.autosave_folder, self.window.editor.timeline,

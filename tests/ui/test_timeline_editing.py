@@ -171,3 +171,30 @@ def test_an_action_without_a_selection_explains_itself(make_studio):
     window = make_studio(Timeline())
     window.actions_by_name["delete_segment"].trigger()
     assert window.errors and "select a segment first" in window.errors[-1]
+
+
+def test_loop_a_b_segment_and_speed_from_the_keyboard(make_studio):
+    window = make_studio(three_prompts())
+    view = window.timeline_view
+    window.playback.seek(20)
+    QTest.keyClick(view, Qt.Key.Key_A, Qt.KeyboardModifier.AltModifier)
+    window.playback.seek(60)
+    QTest.keyClick(view, Qt.Key.Key_B, Qt.KeyboardModifier.AltModifier)
+    assert window.loop_choice.currentText() == "Loop A-B"
+    assert view.loop_range == (20.0, 60.0)  # shaded on the ruler
+    window.playback.clock.playing = True
+    window.playback.clock.advance(3.0)  # 60 frames later, still inside A-B
+    assert 20 <= window.playback.position <= 60
+    window.playback.clock.playing = False
+    window.selection.select(1)
+    window.loop_choice.setCurrentIndex(window.loop_choice.findText("Loop segment"))
+    assert view.loop_range == (80.0, 140.0)
+    QTest.keyClick(view, Qt.Key.Key_L, Qt.KeyboardModifier.ControlModifier)  # cycles on
+    assert window.loop_choice.currentText() == "Loop A-B"
+    QTest.keyClick(view, Qt.Key.Key_Minus)
+    assert window.playback.clock.speed == 0.5
+    QTest.keyClick(view, Qt.Key.Key_Equal)
+    QTest.keyClick(view, Qt.Key.Key_Equal)
+    assert window.playback.clock.speed == 1.5
+    QTest.keyClick(view, Qt.Key.Key_1)
+    assert window.playback.clock.speed == 1.0

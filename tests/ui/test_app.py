@@ -1,0 +1,50 @@
+"""The `amd-studio` entry: which project and which model it starts with."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from amd_core.checkpoint import MODELS_ENV, read_verified_config
+from amd_core.errors import CheckpointError, FileFormatError
+from amd_core.project import save_project
+from amd_core.timeline import Timeline
+from amd_studio.ui.app import EXAMPLE_PROJECT, initial_timeline, parse_args, resolve_model
+
+
+def test_first_start_opens_the_example_as_an_untitled_project():
+    timeline, path = initial_timeline(None)
+    assert path is None  # saving asks for a name: the example itself is never overwritten
+    assert EXAMPLE_PROJECT.exists()
+    assert [s.prompt for s in timeline.segments] == [
+        "a person walks forward", "then bows politely", "then waves the right hand"]
+
+
+def test_a_project_on_the_command_line_is_opened(tmp_path: Path):
+    timeline = Timeline()
+    timeline.add("a person jumps")
+    path = save_project(tmp_path / "jump.amdproj", timeline)
+    opened, opened_path = initial_timeline(parse_args([str(path)]).project)
+    assert opened_path == path and opened[0].prompt == "a person jumps"
+    (tmp_path / "bad.amdproj").write_text("{")
+    with pytest.raises(FileFormatError, match="bad.amdproj"):
+        initial_timeline(tmp_path / "bad.amdproj")
+
+
+def test_without_a_trained_default_an_untrained_real_model_stands_in(tmp_path: Path, monkeypatch):
+    monkeypatch.setenv(MODELS_ENV, str(tmp_path / "models"))
+    from amd_core.checkpoint import find_checkpoint
+
+    try:
+        find_checkpoint("default")
+        pytest.skip("a trained default model is installed")
+    except CheckpointError:
+        pass
+    model, note = resolve_model("default")
+    assert "untrained" in note
+    assert read_verified_config(model).data_id == "untrained"
+    again, _ = resolve_model("default")  # made once, then reused
+    assert again == model
+    with pytest.raises(CheckpointError):
+        resolve_model("no-such-model")
