@@ -180,10 +180,8 @@ class TimelineView(QWidget):
                 if destination != drag.index:
                     self.editor.move(drag.index, destination)
             elif drag.kind is _Drag.RESIZE:
-                segment = self.editor.timeline[drag.index]
-                if drag.frames != segment.display_frames or segment.frames is None:
-                    if drag.frames != segment.display_frames:
-                        self.editor.set_frames(drag.index, drag.frames)
+                if drag.frames != self.editor.timeline[drag.index].display_frames:
+                    self.editor.set_frames(drag.index, drag.frames)
         except AmdError as error:
             self.window().statusBar().showMessage(str(error), 6000)
         self.update()

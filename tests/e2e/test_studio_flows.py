@@ -213,6 +213,11 @@ def test_export_bvh_of_the_whole_timeline_reads_back(generated, tmp_path):
     # the root path is exact; the untrained model's joints do not keep bone lengths, so
     # the file keeps their bone directions on the target skeleton's lengths
     np.testing.assert_allclose(motion.positions[:, order[0]], window.motion.joints[:, 0], atol=1e-3)
+    # resampled for tools that want 30 or 60 fps, in metres if asked
+    faster = read_bvh(window.files.export_bvh(tmp_path / "dance60.bvh", fps=60, units="m"), units="m")
+    assert faster.fps == pytest.approx(60.0)
+    assert abs(faster.num_frames - (window.motion.frames - 1) * 3 - 1) <= 1
+    np.testing.assert_allclose(faster.positions[::3, order[0]], window.motion.joints[:, 0], atol=1e-3)
     npy, features = window.files.export_npy(tmp_path / "dance.npy")
     np.testing.assert_array_equal(np.load(npy), window.motion.joints)
     assert np.load(features).shape == (window.motion.frames, 263)

@@ -190,3 +190,24 @@ def test_the_audio_track_and_follow_music_are_saved_with_the_project(tmp_path, s
     again = getattr(again, "timeline", again)
     assert again.settings.audio == song_path
     assert [s.follow_music for s in again.segments] == [False, True]
+
+
+def test_the_studio_gets_an_audio_lane_that_follows_the_document_and_the_clock(make_studio, qtbot, song_path,
+                                                                              reference_clip):
+    from amd_studio.ui.music_controls import MusicControls
+
+    window = make_studio(_timeline_with_reference_take(reference_clip))
+    music = MusicControls(window)
+    assert music.lane.isVisible() and music.panel.isVisible()
+    music.lane.song_dropped.emit(song_path)
+    assert window.editor.timeline.settings.audio == song_path
+    assert music.lane.song is not None and music.player.song is not None
+    # the lane shares the timeline's frame axis
+    beat = float(music.song.beat_frames[2])
+    assert music.lane.beat_xs()[2] == pytest.approx(window.timeline_view.x_of(beat))
+    window.playback.seek(42.0)
+    assert music.lane._playhead == 42.0
+    window.selection.select(0)
+    assert "Beat Align Score: " in music.panel.score.text() and "(" in music.panel.score.text()
+    window.undo_stack.undo()  # the song goes as it came
+    assert window.editor.timeline.settings.audio is None and music.lane.song is None

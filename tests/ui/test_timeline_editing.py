@@ -198,3 +198,11 @@ def test_loop_a_b_segment_and_speed_from_the_keyboard(make_studio):
     assert window.playback.clock.speed == 1.5
     QTest.keyClick(view, Qt.Key.Key_1)
     assert window.playback.clock.speed == 1.0
+
+
+def test_regenerating_after_an_empty_segment_says_what_to_generate_first(make_studio):
+    window = make_studio(three_prompts())
+    window.selection.select(1)
+    window.actions_by_name["regenerate"].trigger()
+    assert "segment 1, which has no motion yet: generate segment 1 first" in window.errors[-1]
+    assert not window.generation.busy
