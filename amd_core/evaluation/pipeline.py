@@ -58,6 +58,17 @@ def _data_id(folder: Path) -> str:
     return folder.name
 
 
+def _shown_path(path: Path) -> str:
+    """A path inside the repository relative to it (reports are committed), any other as given."""
+    import amd_core
+
+    root = Path(amd_core.__file__).resolve().parents[1]
+    try:
+        return str(Path(path).resolve().relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = None) -> EvaluationResults:
     from amd_core.checkpoint import load_checkpoint
     from amd_core.text import make_text_encoder
@@ -78,7 +89,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
     info = {
         "model": checkpoint.name, "model_hash": checkpoint.content_hash, "model_data": checkpoint.config.data_id,
         "model_step": checkpoint.config.step, "data": str(plan.data), "data_id": _data_id(Path(plan.data)),
-        "evaluator": str(plan.evaluator), "test_clips": len(clips),
+        "evaluator": _shown_path(plan.evaluator), "test_clips": len(clips),
         "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance, "bf16": sampling.bf16,
         "repeats": plan.protocol.repeats, "mm_runs": plan.protocol.mm_runs, "mm_texts": plan.protocol.mm_texts,
         "mm_repeats": plan.protocol.mm_repeats, "mm_pairs": plan.protocol.mm_pairs,

@@ -55,7 +55,14 @@ class EvaluationResults:
 
 
 def _cell(interval: Interval | None, digits: int = 3) -> str:
-    return "–" if interval is None else interval.format(digits)
+    if interval is None:
+        return "–"
+    # One run has no spread to report; "± 0.000" would claim a precision it does not have.
+    return f"{interval.mean:.{digits}f}" if interval.runs == 1 else interval.format(digits)
+
+
+def _runs(count: int) -> str:
+    return f"{count} run" if count == 1 else f"{count} runs"
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
@@ -216,8 +223,8 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
         mm = model.metrics.get("multimodality")
         parts.append("## Single segments (the paper's Table 1 protocol)\n")
         parts.append(
-            f"{runs} runs over every caption of every test clip; MultiModality over "
-            f"{mm.runs if mm else 0} runs of {info.get('mm_texts')} captions generated {info.get('mm_repeats')} times "
+            f"{_runs(runs)} over every caption of every test clip; MultiModality over "
+            f"{_runs(mm.runs if mm else 0)} of {info.get('mm_texts')} captions generated {info.get('mm_repeats')} times "
             f"each, {info.get('mm_pairs')} pairs per caption. Distances are between unit vectors (0..2).\n")
         parts.append(single_table(results.single))
         plot_per_label(truth, model, folder / "per_label_r_precision.png")
@@ -226,7 +233,7 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
         c = results.compound
         parts.append("## Compound motion (the paper's Table 5 protocol)\n")
         parts.append(
-            f"{c.pairs_used} held-out pairs of consecutive segments ({c.window_pairs} consecutive windows of one "
+            f"{_runs(info.get('compound_repeats', 1))} over {c.pairs_used} held-out pairs of consecutive segments ({c.window_pairs} consecutive windows of one "
             f"capture, {c.pairs_used - c.window_pairs} joined transitions between two clips); {c.pairs_left_out} "
             "longer pairs are left out because Joint makes both segments as one, at most 196 frames. Both segments "
             "of each pair are scored against their captions; the seam metrics look at the stitched motion, "
