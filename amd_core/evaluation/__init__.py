@@ -4,8 +4,11 @@
   seams            jerk around seams, foot skating, ground penetration
   evaluator_model  the contrastive text and motion encoders the metrics are computed in
   train_evaluator  trains and saves that evaluator on a HumanML3D-format dataset
-  protocol         generates and scores a checkpoint on the test split (single segments)
+  dataset          test clips and pairs of a HumanML3D-format folder, as raw features
+  sampling         many segments (and the Fill baseline) generated in batches
+  protocol         single segments of a checkpoint and of the real motion, scored alike
   compound         AMD against the Joint, Interpolation and Fill baselines on held-out pairs
   duration_cv      four-fold cross-validation of the duration predictor
   report           markdown tables and PNG plots of all of the above
+  pipeline         what `amd eval` runs, in order
 """
