@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, QTimer
@@ -18,7 +19,7 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
-from amd_core.timeline import FPS, Settings, Timeline
+from amd_core.timeline import FPS, Timeline
 from amd_studio.ui import dialogs
 from amd_studio.ui.file_actions import FileActions
 from amd_studio.ui.generation_controller import GenerationController
@@ -362,8 +363,9 @@ class MainWindow(QMainWindow):
     def _on_model_ready(self, loaded: LoadedModel) -> None:
         self.model_label.setText(f"Model: {loaded.description}")
         timeline = self.editor.timeline
-        timeline.set_settings(Settings(fps=timeline.settings.fps, model=loaded.name,
-                                       model_hash=loaded.content_hash))
+        # replace only the model's fields: the settings carry more (the audio track)
+        timeline.set_settings(dataclasses.replace(timeline.settings, model=loaded.name,
+                                                  model_hash=loaded.content_hash))
 
     # ----- edits
     def _with_selected(self, action) -> None:
