@@ -32,6 +32,8 @@ class MusicControls(QObject):
         self.player = AudioPlayer(self)
         self.panel = MusicPanel(window.editor)
         window.inspector.layout().addWidget(self.panel)
+        self.lane.show()  # children added to a window already on screen start hidden
+        self.panel.show()
         self.song: SongAnalysis | None = None
         self._song_path: str | None = None
         self._timeline = None
@@ -45,6 +47,7 @@ class MusicControls(QObject):
         window.playback.position_changed.connect(self._on_position)
         window.playback.playing_changed.connect(self.player.follow_playing)
         window.selection.changed.connect(lambda: self.panel.show_segment(window.selection.index))
+        self.panel.show_segment(window.selection.index)
         self.bind_timeline()
         if self.player.problem:
             window.statusBar().showMessage(self.player.problem, 5000)
