@@ -125,9 +125,21 @@ class Inspector(QWidget):
 
     def bind_timeline(self) -> None:
         if self._connected is not None:
-            self._connected.changed.disconnect(self.refresh)
+            self._connected.changed.disconnect(self._on_changed)
         self._connected = self.editor.timeline
-        self._connected.changed.connect(self.refresh)
+        self._connected.changed.connect(self._on_changed)
+        self._shown: Segment | None = None
+        self.refresh()
+
+    def _on_changed(self) -> None:
+        index, segment = self._segment()
+        shown = self._shown
+        if segment is not None and shown is not None and segment.id == shown.id \
+                and segment.replace(status=shown.status) == shown:
+            # only the status moved (a progress step): the rest of the form stays as it is
+            self.status.setText(segment.status.label())
+            self._shown = segment
+            return
         self.refresh()
 
     def _segment(self) -> tuple[int, Segment] | tuple[None, None]:
@@ -136,6 +148,7 @@ class Inspector(QWidget):
 
     def refresh(self) -> None:
         index, segment = self._segment()
+        self._shown = segment
         self._updating = True
         try:
             widgets = (self.prompt, self.apply_prompt, self.auto, self.frames, self.seed, self.locked, self.takes)

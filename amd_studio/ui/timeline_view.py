@@ -70,6 +70,7 @@ class TimelineView(QWidget):
         self._prompt_edit: QLineEdit | None = None
         self._prompt_index = -1
         self._connected = None
+        self._painted_layout: tuple[int, ...] | None = None
         self.setMouseTracking(True)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
@@ -84,12 +85,28 @@ class TimelineView(QWidget):
     def bind_timeline(self) -> None:
         """Follow `editor.timeline` (call again after the document was replaced)."""
         if self._connected is not None:
-            self._connected.changed.disconnect(self._on_changed)
+            self._connected.segment_changed.disconnect(self._on_segment_changed)
+            self._connected.structure_changed.disconnect(self._on_structure_changed)
+            self._connected.settings_changed.disconnect(self._on_structure_changed)
         self._connected = self.editor.timeline
-        self._connected.changed.connect(self._on_changed)
+        self._connected.segment_changed.connect(self._on_segment_changed)
+        self._connected.structure_changed.connect(self._on_structure_changed)
+        self._connected.settings_changed.connect(self._on_structure_changed)
+        self._painted_layout = None
         self.update()
 
-    def _on_changed(self) -> None:
+    def _layout(self) -> tuple[int, ...]:
+        return tuple(self.editor.timeline.start_frames()) + (self.editor.timeline.total_frames(),)
+
+    def _on_segment_changed(self, index: int) -> None:
+        # Progress updates arrive every sampling step: repaint only that block when no block
+        # moved, the whole row when a length changed.
+        if self._layout() == self._painted_layout and 0 <= index < len(self.editor.timeline):
+            self.update(self.block_rect(index).adjusted(-3, -6, 3, 3).toAlignedRect())
+        else:
+            self.update()
+
+    def _on_structure_changed(self) -> None:
         if self._prompt_edit is not None and self._prompt_index >= len(self.editor.timeline):
             self.close_prompt_editor(commit=False)
         self.update()
@@ -259,6 +276,7 @@ class TimelineView(QWidget):
             self.update(int(new) - 3, 0, 7, self.height())
 
     def paintEvent(self, event) -> None:
+        self._painted_layout = self._layout()
         painter = QPainter(self)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
         painter.fillRect(self.rect(), QColor(32, 33, 36))
