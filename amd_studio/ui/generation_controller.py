@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import secrets
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
@@ -48,6 +50,8 @@ class GenerationController(QObject):
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
         self._any_finished = False
+        # Gives the timeline's analysed song (or None) for segments that follow the music.
+        self.song_source: Callable[[], Any] | None = None
 
     @property
     def busy(self) -> bool:
@@ -77,7 +81,8 @@ class GenerationController(QObject):
     def _start(self, indices, seeds: dict[int, int] | None = None) -> None:
         if self._job is not None:
             raise InvalidInputError("a generation is already running: cancel it (Esc) or wait for it")
-        plan = plan_generation(self.editor.timeline, indices, seeds)
+        song = self.song_source() if self.song_source is not None else None
+        plan = plan_generation(self.editor.timeline, indices, seeds, song=song)
         self._retire_prediction()  # generation predicts what it needs itself
         self._run(plan)
 

@@ -25,6 +25,7 @@ from amd_studio.ui.file_actions import FileActions
 from amd_studio.ui.generation_controller import GenerationController
 from amd_studio.ui.inspector import Inspector
 from amd_studio.ui.motion import TimelineMotion, build_motion
+from amd_studio.ui.music_controls import MusicControls
 from amd_studio.ui.playback import SPEEDS, LoopMode, PlaybackDriver
 from amd_studio.ui.plots import MotionPlots
 from amd_studio.ui.selection import Selection
@@ -74,6 +75,8 @@ class MainWindow(QMainWindow):
         self._build_actions()
         self._connect()
         self._bind_timeline()
+        self.music = MusicControls(self)
+        self.generation.song_source = lambda: self.music.song
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()
         # keys go to the timeline first (Space plays), not to the inspector's text box
@@ -289,6 +292,7 @@ class MainWindow(QMainWindow):
         self.timeline_view.bind_timeline()
         self.inspector.bind_timeline()
         self._bind_timeline()
+        self.music.bind_timeline()
         self.selection.select(0 if len(timeline) else None)
         self.playback.seek(0)
         self.viewport.reset_view()

@@ -194,10 +194,8 @@ def test_the_audio_track_and_follow_music_are_saved_with_the_project(tmp_path, s
 
 def test_the_studio_gets_an_audio_lane_that_follows_the_document_and_the_clock(make_studio, qtbot, song_path,
                                                                               reference_clip):
-    from amd_studio.ui.music_controls import MusicControls
-
     window = make_studio(_timeline_with_reference_take(reference_clip))
-    music = MusicControls(window)
+    music = window.music
     assert music.lane.isVisible() and music.panel.isVisible()
     music.lane.song_dropped.emit(song_path)
     assert window.editor.timeline.settings.audio == song_path
