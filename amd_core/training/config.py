@@ -47,6 +47,9 @@ class TrainingConfig:
     # music_dim > 0); of those, the share without text ("music only").
     music_fraction: float = 0.0
     music_only_fraction: float = 0.5
+    # The music layer's learning rate as a multiple of learning_rate: a zero-initialised layer
+    # added to a trained model has far to go in a short fine-tuning.
+    music_lr_scale: float = 1.0
     # Start from the denoiser weights of a checkpoint folder or of a training run's state
     # (fine-tuning); layers the source lacks (e.g. the music layer) keep their initial values.
     init_from: str | None = None
@@ -70,6 +73,8 @@ class TrainingConfig:
         for name in ("music_fraction", "music_only_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InvalidInputError(f"training config: {name} must lie in 0..1, got {getattr(self, name)}")
+        if self.music_lr_scale <= 0:
+            raise InvalidInputError(f"training config: music_lr_scale must be positive, got {self.music_lr_scale}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise InvalidInputError(f"training config: ema_decay must lie in [0, 1), got {self.ema_decay}")
         if self.learning_rate <= 0:

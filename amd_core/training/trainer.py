@@ -89,6 +89,15 @@ def _batch(pool: SegmentPool, table: TextEmbeddingTable, rows: dict[str, int], c
     return assemble_batch(items, rows, table.embeddings, past_frames).to(device)
 
 
+def _parameter_groups(model: AmdDenoiser, config: TrainingConfig) -> list[dict]:
+    """One group, or two when the music layer learns at its own rate (`music_lr_scale`)."""
+    if config.music_lr_scale == 1.0 or model.config.music_dim == 0:
+        return [{"params": list(model.parameters())}]
+    music = [p for name, p in model.named_parameters() if name.startswith("music_in.")]
+    rest = [p for name, p in model.named_parameters() if not name.startswith("music_in.")]
+    return [{"params": rest}, {"params": music, "lr_scale": config.music_lr_scale}]
+
+
 def _load_initial_weights(model: AmdDenoiser, source: str) -> None:
     """Fine-tuning: the denoiser weights of a checkpoint folder or a training run's state."""
     path = Path(source)
@@ -184,7 +193,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     if music is not None:
         model.set_music_statistics(torch.from_numpy(music.mean), torch.from_numpy(music.std))
     ema = WeightAverage(model, config.ema_decay) if config.ema_decay > 0 else None
-    optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate,
+    optimizer = torch.optim.AdamW(_parameter_groups(model, config), lr=config.learning_rate,
                                   weight_decay=config.weight_decay)
     batch_rng = torch.Generator().manual_seed(config.seed * 1000 + group.rank + 1)
     torch.manual_seed(config.seed * 1000 + group.rank + 7)  # dropout differs per rank
@@ -233,7 +242,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     running, counted = 0.0, 0
     while step < config.steps:
         for param_group in optimizer.param_groups:
-            param_group["lr"] = learning_rate_at(config, step)
+            param_group["lr"] = learning_rate_at(config, step) * param_group.get("lr_scale", 1.0)
         batch = _batch(data.train, table, rows, config, model_config.max_past_frames, batch_rng, device,
                        music.train if music is not None else None)
         with _autocast(device, config.bf16):

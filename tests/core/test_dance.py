@@ -52,7 +52,7 @@ def dance_model(dataset, tmp_path_factory) -> Path:
     runs = tmp_path_factory.mktemp("runs")
     train(dataset, runs / "text", _config(), show_progress=False)
     music_model = dict(TINY, music_dim=438)
-    train(dataset, runs / "dance", _config(model=music_model, steps=4, music_fraction=0.75,
+    train(dataset, runs / "dance", _config(model=music_model, steps=4, music_fraction=0.75, music_lr_scale=10.0,
                                            init_from=str(runs / "text")), show_progress=False)
     return runs / "dance"
 
