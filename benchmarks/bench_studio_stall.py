@@ -57,7 +57,8 @@ def run(args) -> None:
         print(note)
     folder = tempfile.mkdtemp()
     rows = []
-    for steps in args.steps:
+    runs = [(steps, True) for steps in args.steps] + [(max(args.steps), False)]
+    for steps, preview in runs:
         loaded = checkpoint_loader(model, steps)()
         timeline = Timeline()
         for prompt in ("a person walks forward", "then bows politely", "then waves the right hand"):
@@ -74,12 +75,14 @@ def run(args) -> None:
             wait(app, args.idle_seconds)
             meter.stop()
             rows.append(("idle (no generation)", args.idle_seconds, meter.ticks, list(meter.stalls), meter.longest))
+        window.actions_by_name["show_preview"].setChecked(preview)
         started = time.perf_counter()
         loop = QEventLoop()
         window.generation.busy_changed.connect(lambda busy: None if busy else loop.quit())
         window.generation.generate_all()
         loop.exec()
-        rows.append((f"generate 3 x 6 s, {steps} steps", time.perf_counter() - started, meter.ticks,
+        label = f"generate 3 x 6 s, {steps} steps{'' if preview else ', no preview'}"
+        rows.append((label, time.perf_counter() - started, meter.ticks,
                      list(meter.stalls), meter.longest))
         window.generation.shutdown()
         window.undo_stack.setClean()  # no "save changes?" question at close
@@ -89,11 +92,12 @@ def run(args) -> None:
 
     load = os.getloadavg()[0]
     print(f"\nGUI thread stalls (5 ms heartbeat); machine load average {load:.1f} on {os.cpu_count()} cores")
-    print(f"| {'what':34} | {'wall s':>7} | {'ticks':>6} | {'p50 ms':>7} | {'p99 ms':>7} | {'longest ms':>10} |")
-    print(f"|{'-' * 36}|{'-' * 9}|{'-' * 8}|{'-' * 9}|{'-' * 9}|{'-' * 12}|")
+    print(f"viewport frame (last paint): {1000 * window.viewport.draw_seconds:.1f} ms")
+    print(f"| {'what':40} | {'wall s':>7} | {'ticks':>6} | {'p50 ms':>7} | {'p99 ms':>7} | {'longest ms':>10} |")
+    print(f"|{'-' * 42}|{'-' * 9}|{'-' * 8}|{'-' * 9}|{'-' * 9}|{'-' * 12}|")
     for label, wall, ticks, stalls, longest in rows:
         stalls = np.asarray(stalls or [0.0]) * 1000
-        print(f"| {label:34} | {wall:7.2f} | {ticks:6d} | {np.percentile(stalls, 50):7.1f} | "
+        print(f"| {label:40} | {wall:7.2f} | {ticks:6d} | {np.percentile(stalls, 50):7.1f} | "
               f"{np.percentile(stalls, 99):7.1f} | {1000 * longest:10.1f} |")
 
 

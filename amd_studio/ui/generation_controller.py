@@ -24,7 +24,7 @@ from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
 
 
-PREVIEW_INTERVAL = 0.05  # seconds between two live previews
+PREVIEW_INTERVAL = 0.1  # seconds between two live previews
 
 
 class GenerationController(QObject):
@@ -184,7 +184,7 @@ class GenerationController(QObject):
             return
         timeline = self.editor.timeline
         timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
-        # A software-rendered view costs tens of ms a frame: show at most 20 previews a second.
+        # A software-rendered view costs tens of ms a frame: show at most 10 previews a second.
         now = time.perf_counter()
         if now - self._last_preview >= PREVIEW_INTERVAL or step == total:
             self._last_preview = now

@@ -260,7 +260,7 @@ class MainWindow(QMainWindow):
         self.timeline_view.seek_requested.connect(self._on_scrub)
         self.selection.changed.connect(self._on_selection)
         self.generation.busy_changed.connect(self._on_busy)
-        self.generation.preview.connect(self.viewport.set_preview)
+        self.generation.preview.connect(self._on_preview)
         self.generation.message.connect(lambda text: self.statusBar().showMessage(text, 5000))
         self.generation.error.connect(lambda text: self.report_error("Generation", text))
         self.generation.model_ready.connect(self._on_model_ready)
@@ -360,6 +360,11 @@ class MainWindow(QMainWindow):
                 self._plots_stale = False
                 self.plots.set_motion(self.motion)
             self.stall_label.setText(f"longest GUI stall while generating: {1000 * self.longest_stall:.0f} ms")
+
+    def _on_preview(self, joints, start_frame: int) -> None:
+        # With the preview hidden, a denoising step must not cost a (software) GL frame.
+        if joints is None or self.actions_by_name["show_preview"].isChecked():
+            self.viewport.set_preview(joints, start_frame)
 
     def _on_clean_changed(self, _clean: bool) -> None:
         self.files.update_title()
