@@ -26,6 +26,7 @@ import numpy as np
 from amd_core.errors import InvalidInputError
 
 OUTPUT_SUFFIXES = (".bvh", ".npy", ".amdproj")
+MUSIC_ONLY_PROMPT = "a person dances to the music"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -88,13 +89,17 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         from amd_core.project import save_project
         from amd_core.timeline import Segment, SegmentState, Settings, Status, Take, Timeline
 
+        music = getattr(args, "music", None)
+        # A music-only segment has no prompt; the studio's segments need one to show and edit.
         segments = [
-            Segment(prompt=r.prompt, frames=frames, seed=r.seed,
+            Segment(prompt=r.prompt or MUSIC_ONLY_PROMPT, frames=frames, seed=r.seed,
                     predicted_frames=r.duration.frames if r.duration is not None else None,
-                    status=Status(SegmentState.DONE), takes=(Take(r.features, r.seed, r.prompt),), active_take=0)
+                    status=Status(SegmentState.DONE), takes=(Take(r.features, r.seed, r.prompt or MUSIC_ONLY_PROMPT),),
+                    active_take=0, follow_music=music is not None)
             for r, frames in zip(results, parse_frames(args.frames, len(results)))
         ]
-        settings = Settings(model=args.model, model_hash=checkpoint.content_hash)
+        settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
+                            audio=str(Path(music).resolve()) if music is not None and not args.start else None)
         save_project(path, Timeline(segments, settings))
 
 

@@ -168,3 +168,17 @@ def test_music_evaluation_scores_dances_against_shuffled_and_real_motion(dataset
     text_generator = Generator.from_checkpoint(load_checkpoint(dance_model.parent / "text"), steps=STEPS)
     with pytest.raises(InvalidInputError, match="takes no music"):
         evaluate_music(text_generator, dataset, split="train")
+
+
+def test_amd_generate_music_to_a_project_puts_the_song_on_its_audio_track(dance_model, tmp_path):
+    from amd_core.cli import main
+    from amd_core.project import load_project
+
+    song = _song(tmp_path / "song.wav", bpm=120, seconds=5.0)
+    out = tmp_path / "dance.amdproj"
+    assert main(["generate", "--music", str(song), "--model", str(dance_model), "--steps", str(STEPS),
+                 "--out", str(out), "--no-progress"]) == 0
+    timeline = load_project(out)
+    assert timeline.settings.audio == str(song.resolve())
+    assert all(s.follow_music and s.take is not None for s in timeline.segments)
+    assert sum(s.take.feature_rows for s in timeline.segments) == 100
