@@ -77,11 +77,11 @@ def make_studio(qtbot, no_leaks, loaded_model, tmp_path, monkeypatch):
     monkeypatch.setattr(file_actions, "ask_save_changes", lambda parent: "discard")
     windows = []
 
-    def make(timeline: Timeline | None = None, project_path: Path | None = None):
+    def make(timeline: Timeline | None = None, project_path: Path | None = None, holder=None):
         settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
         window = MainWindow(
             timeline if timeline is not None else Timeline(),
-            GeneratorHolder(lambda: loaded_model),
+            holder or GeneratorHolder(lambda: loaded_model),
             settings,
             tmp_path / "autosave",
             model_name=loaded_model.name,
