@@ -8,6 +8,12 @@ from pathlib import Path
 
 import pytest
 
+from amd_studio.ui.app import preload_model_libraries
+
+# At collection, before any test makes a GL context (these or the renderer's): triton's LLVM,
+# loaded with the text encoder, crashes the process once Mesa's llvmpipe is initialised.
+preload_model_libraries()
+
 SAMPLING_STEPS = 4
 
 
