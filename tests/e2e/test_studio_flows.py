@@ -7,7 +7,6 @@ user would see: statuses, takes, the motion the viewport plays, files on disk.
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest

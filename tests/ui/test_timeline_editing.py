@@ -6,7 +6,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
 from amd_core.timeline import FPS, Timeline
-from amd_studio.ui.timeline_view import BLOCK_TOP, RULER_HEIGHT
+from amd_studio.ui.timeline_view import RULER_HEIGHT
 
 
 def three_prompts() -> Timeline:
