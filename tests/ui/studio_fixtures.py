@@ -49,22 +49,31 @@ def loaded_model(tiny_checkpoint):
     return checkpoint_loader(str(tiny_checkpoint), SAMPLING_STEPS)()
 
 
-@pytest.fixture
-def no_leaks(qapp):
-    """Fails the test when a window, widget or QThread it made is still alive afterwards."""
+def leaks(before: set[int]) -> tuple[list[str], list[str]]:
+    """Names of visible top-level widgets not in `before`, and of QThreads still running."""
     from PySide6.QtCore import QCoreApplication, QEvent, QThread
     from PySide6.QtWidgets import QApplication
 
-    before = {id(widget) for widget in QApplication.topLevelWidgets()}
-    yield
     for _ in range(3):
         QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
         QCoreApplication.processEvents()
     gc.collect()
-    alive = [w for w in QApplication.topLevelWidgets() if id(w) not in before and w.isVisible()]
-    threads = [o for o in gc.get_objects() if issubclass(type(o), QThread) and o.isRunning()]
-    assert not alive, f"widgets left open after the test: {[type(w).__name__ for w in alive]}"
-    assert not threads, f"threads left running after the test: {[t.objectName() for t in threads]}"
+    widgets = [type(w).__name__ for w in QApplication.topLevelWidgets() if id(w) not in before and w.isVisible()]
+    threads = [t.objectName() or "QThread" for t in gc.get_objects()
+               if issubclass(type(t), QThread) and t.isRunning()]
+    return widgets, threads
+
+
+@pytest.fixture
+def no_leaks(qapp):
+    """Fails the test when a window, widget or QThread it made is still alive afterwards."""
+    from PySide6.QtWidgets import QApplication
+
+    before = {id(widget) for widget in QApplication.topLevelWidgets()}
+    yield
+    widgets, threads = leaks(before)
+    assert not widgets, f"widgets left open after the test: {widgets}"
+    assert not threads, f"threads left running after the test: {threads}"
 
 
 @pytest.fixture
