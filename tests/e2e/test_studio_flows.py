@@ -6,7 +6,6 @@ user would see: statuses, takes, the motion the viewport plays, files on disk.
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -76,8 +75,10 @@ def test_generate_all_fills_every_segment_and_the_viewport_plays_them(generated,
     assert window.motion.seams == (48, 88)
     assert [round(t * 20) for t in window.plots.seam_times] == [48, 88]
     assert window.playback.clock.length == expected.frames
-    # the GUI thread kept processing events while the model ran
-    assert window.longest_stall is not None and window.longest_stall < 0.5
+    # the GUI thread kept processing events while the model ran (a model run on the GUI
+    # thread would let the heartbeat tick once at most); how long it stalls is measured by
+    # benchmarks/bench_studio_stall.py
+    assert window.stall_meter.ticks >= 3
     assert "stall" in window.stall_label.text()
     assert "untrained" in window.model_label.text()
     assert timeline.settings.model_hash == loaded_model.content_hash
@@ -141,10 +142,13 @@ def test_cancel_stops_within_a_step_and_leaves_nothing_half_done(make_studio, qt
     # the viewport shows the model's current estimate while it denoises
     assert previews and previews[-1].shape == (48, 22, 3)
     assert window.viewport._preview is not None
-    started = time.perf_counter()
+    steps_after_cancel = []
+    timeline.segment_changed.connect(
+        lambda index: steps_after_cancel.append(index)
+        if timeline[index].status.state is SegmentState.GENERATING else None)
     window.actions_by_name["cancel"].trigger()
-    qtbot.waitUntil(lambda: not window.generation.busy, timeout=10_000)
-    assert time.perf_counter() - started < 2.0
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    assert len(steps_after_cancel) <= 1  # the step under way when Cancel was pressed, at most
     assert states(window) == [SegmentState.EMPTY] * 3
     assert all(not s.takes for s in timeline.segments)
     assert window.viewport._preview is None

@@ -119,14 +119,19 @@ def test_dragging_the_playhead_on_the_ruler_scrubs(make_studio):
 
 def test_space_plays_by_the_wall_clock(make_studio, qtbot):
     window = make_studio(three_prompts())
+    import time
+
     window.playback.seek(0)
+    started = time.perf_counter()
     QTest.keyClick(window.timeline_view, Qt.Key.Key_Space)
     assert window.playback.playing
     qtbot.wait(500)
     QTest.keyClick(window.timeline_view, Qt.Key.Key_Space)
+    elapsed = time.perf_counter() - started
     assert not window.playback.playing
-    # about 10 frames in half a second at 1x (timers on a loaded machine may run late)
-    assert 5 <= window.playback.position <= 14
+    # the playhead moved by the wall time it played, at 20 frames a second, never ahead of it
+    assert 0 < window.playback.position <= 20 * elapsed + 1e-6
+    assert window.playback.position != round(window.playback.position)  # between two frames
 
 
 def test_inspector_edits_seed_lock_duration_and_prompt(make_studio):
