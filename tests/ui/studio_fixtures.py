@@ -49,8 +49,18 @@ def loaded_model(tiny_checkpoint):
     return checkpoint_loader(str(tiny_checkpoint), SAMPLING_STEPS)()
 
 
+def widget_addresses() -> set[int]:
+    """The C++ addresses of today's top-level widgets (Python wrappers' ids get reused)."""
+    import shiboken6
+    from PySide6.QtWidgets import QApplication
+
+    return {shiboken6.getCppPointer(widget)[0] for widget in QApplication.topLevelWidgets()}
+
+
 def leaks(before: set[int]) -> tuple[list[str], list[str]]:
     """Names of visible top-level widgets not in `before`, and of QThreads still running."""
+    import shiboken6
+
     from PySide6.QtCore import QCoreApplication, QEvent, QThread
     from PySide6.QtWidgets import QApplication
 
@@ -58,7 +68,8 @@ def leaks(before: set[int]) -> tuple[list[str], list[str]]:
         QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
         QCoreApplication.processEvents()
     gc.collect()
-    widgets = [type(w).__name__ for w in QApplication.topLevelWidgets() if id(w) not in before and w.isVisible()]
+    widgets = [type(w).__name__ for w in QApplication.topLevelWidgets()
+               if shiboken6.getCppPointer(w)[0] not in before and w.isVisible()]
     threads = [t.objectName() or "QThread" for t in gc.get_objects()
                if issubclass(type(t), QThread) and t.isRunning()]
     return widgets, threads
@@ -67,9 +78,7 @@ def leaks(before: set[int]) -> tuple[list[str], list[str]]:
 @pytest.fixture
 def no_leaks(qapp):
     """Fails the test when a window, widget or QThread it made is still alive afterwards."""
-    from PySide6.QtWidgets import QApplication
-
-    before = {id(widget) for widget in QApplication.topLevelWidgets()}
+    before = widget_addresses()
     yield
     widgets, threads = leaks(before)
     assert not widgets, f"widgets left open after the test: {widgets}"

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QThread
-from PySide6.QtWidgets import QApplication, QWidget
+from PySide6.QtWidgets import QWidget
 
-from studio_fixtures import leaks
+from studio_fixtures import leaks, widget_addresses
 
 
 def test_the_leak_check_sees_open_windows_and_running_threads(qapp):
-    before = {id(widget) for widget in QApplication.topLevelWidgets()}
+    before = widget_addresses()
     window = QWidget()
     window.show()
     thread = QThread()
