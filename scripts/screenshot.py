@@ -25,7 +25,7 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=None)
     parser.add_argument("--clip", type=Path, default=None, help="a BVH clip to start the timeline with")
     parser.add_argument("--frame", type=float, default=None, help="playhead frame (default: middle of segment 2)")
-    parser.add_argument("--size", default="1440x900")
+    parser.add_argument("--size", default="1440x960")
     args = parser.parse_args()
     width, height = (int(n) for n in args.size.split("x"))
 

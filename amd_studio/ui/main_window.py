@@ -114,8 +114,7 @@ class MainWindow(QMainWindow):
         # plots above the timeline, both as wide as the window so their time axes line up
         self.splitDockWidget(self.plots_dock, self.timeline_dock, Qt.Orientation.Vertical)
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.resizeDocks([self.inspector_dock], [340], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.plots_dock, self.timeline_dock], [300, 150], Qt.Orientation.Vertical)
+        self._docks_arranged = False
 
     def _dock(self, title: str, widget: QWidget, area) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -488,6 +487,17 @@ class MainWindow(QMainWindow):
         QMessageBox.information(self, "Keyboard shortcuts", f"<table cellspacing=4>{rows}</table>")
 
     # ----- closing
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if not self._docks_arranged:
+            # sized once the window has its size and every panel (lanes included) is in place
+            self._docks_arranged = True
+            height = self.height()
+            self.resizeDocks([self.inspector_dock], [340], Qt.Orientation.Horizontal)
+            self.resizeDocks([self.plots_dock, self.timeline_dock],
+                             [int(0.24 * height), self.timeline_dock.sizeHint().height()],
+                             Qt.Orientation.Vertical)
+
     def closeEvent(self, event: QCloseEvent) -> None:
         if not self.files.confirm_discard():
             event.ignore()
