@@ -33,14 +33,9 @@ def test_a_project_on_the_command_line_is_opened(tmp_path: Path):
 
 
 def test_without_a_trained_default_an_untrained_real_model_stands_in(tmp_path: Path, monkeypatch):
+    # a machine where neither the package nor the user has a default model
     monkeypatch.setenv(MODELS_ENV, str(tmp_path / "models"))
-    from amd_core.checkpoint import find_checkpoint
-
-    try:
-        find_checkpoint("default")
-        pytest.skip("a trained default model is installed")
-    except CheckpointError:
-        pass
+    monkeypatch.setattr("amd_core.checkpoint.search.bundled_models_dir", lambda: tmp_path / "bundled")
     model, note = resolve_model("default")
     assert "untrained" in note
     assert read_verified_config(model).data_id == "untrained"
@@ -48,3 +43,13 @@ def test_without_a_trained_default_an_untrained_real_model_stands_in(tmp_path: P
     assert again == model
     with pytest.raises(CheckpointError):
         resolve_model("no-such-model")
+
+
+def test_the_installed_default_is_used_as_it_is():
+    from amd_core.checkpoint import find_checkpoint
+
+    try:
+        find_checkpoint("default")
+    except CheckpointError:
+        pytest.skip("no default model is installed here")
+    assert resolve_model("default") == ("default", None)
