@@ -24,6 +24,19 @@ def preload_model_libraries() -> None:
     import torch._dynamo  # noqa: F401
 
 
+def leave_a_core_for_the_interface() -> None:
+    """Let the model use every core but one, so painting and input never queue behind it.
+
+    On a 2-core machine two model threads plus the GUI thread and Mesa's rasteriser thrash:
+    a sampling step then takes several times longer than on one thread.
+    """
+    import os
+
+    import torch
+
+    torch.set_num_threads(max(1, (os.cpu_count() or 2) - 1))
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="amd-studio", description="AMD Studio: a timeline of prompts -> 3D motion.")
     parser.add_argument("project", nargs="?", type=Path, help="an .amdproj file to open")
@@ -70,6 +83,7 @@ def initial_timeline(path: Path | None) -> tuple[Timeline, Path | None]:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     preload_model_libraries()
+    leave_a_core_for_the_interface()
     from PySide6.QtCore import QSettings
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication, QMessageBox
