@@ -182,3 +182,20 @@ def test_amd_generate_music_to_a_project_puts_the_song_on_its_audio_track(dance_
     assert timeline.settings.audio == str(song.resolve())
     assert all(s.follow_music and s.take is not None for s in timeline.segments)
     assert sum(s.take.feature_rows for s in timeline.segments) == 100
+
+
+def test_the_shipped_dance_model_dances_to_a_song(tmp_path):
+    from amd_core.checkpoint import find_checkpoint
+
+    try:
+        find_checkpoint("dance")
+    except CheckpointError:
+        pytest.skip("the dance model is not in assets/models")
+    checkpoint = load_checkpoint("dance")
+    assert checkpoint.config.denoiser["music_dim"] == 438
+    generator = Generator.from_checkpoint(checkpoint, steps=2)
+    song = _song(tmp_path / "song.wav", bpm=90, seconds=4.0)
+    results = [i for i in generator.generate_dance(song, prompts=["a person waves both hands"])
+               if isinstance(i, SegmentResult)]
+    joints = stitch(results).joints
+    assert joints.shape == (80, 22, 3) and np.isfinite(joints).all()
