@@ -58,7 +58,7 @@ def test_music_dropped_equals_the_same_model_without_music():
     music_model = _music_model()
     text_model = AmdDenoiser(TEXT_ONLY).eval()
     text_model.load_state_dict({k: v for k, v in music_model.state_dict().items()
-                                if not k.startswith("music_in")})
+                                if not k.startswith("music_")})
     inp = _inputs()
     reference = _x0(text_model, inp)
     no_music = _x0(music_model, inp)
