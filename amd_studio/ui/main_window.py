@@ -503,6 +503,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.generation.shutdown()
+        self.music.shutdown()
         self.playback.pause()
         self.files.close_cleanly()
         self.viewport.release_gl()

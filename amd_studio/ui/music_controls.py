@@ -11,7 +11,7 @@ and the lane stays empty.
 
 from __future__ import annotations
 
-from PySide6.QtCore import QObject
+from PySide6.QtCore import QObject, Signal, Slot
 from PySide6.QtWidgets import QFileDialog
 
 from amd_core.audio.loading import SUPPORTED_SUFFIXES
@@ -20,6 +20,33 @@ from amd_core.errors import AmdError
 from amd_studio.ui.audio_lane import AudioLane
 from amd_studio.ui.audio_player import AudioPlayer
 from amd_studio.ui.music_panel import MusicPanel
+from amd_studio.ui.worker import WorkerThread
+
+
+class SongLoader(QObject):
+    """Reads and analyses one song off the GUI thread; reports by queued signals."""
+
+    loaded = Signal(str, object)  # path, SongAnalysis
+    failed = Signal(str, str)  # path, message
+    finished = Signal(bool)
+
+    def __init__(self, path: str):
+        super().__init__()
+        self.path = path
+
+    def cancel(self) -> None:
+        """Nothing to interrupt inside librosa: the result of a replaced song is ignored."""
+
+    @Slot()
+    def run(self) -> None:
+        try:
+            self.loaded.emit(self.path, SongAnalysis.load(self.path))
+        except AmdError as error:
+            self.failed.emit(self.path, str(error))
+        except Exception as error:  # noqa: BLE001 - a decoder failing in an unforeseen way
+            self.failed.emit(self.path, f"{type(error).__name__}: {error}")
+        finally:
+            self.finished.emit(False)
 
 
 class MusicControls(QObject):
@@ -37,6 +64,7 @@ class MusicControls(QObject):
         self.song: SongAnalysis | None = None
         self._song_path: str | None = None
         self._timeline = None
+        self._loading: WorkerThread | None = None
 
         menu = window.menuBar().addMenu("&Music")
         menu.addAction("Add &song…", self.choose_song)
@@ -80,18 +108,42 @@ class MusicControls(QObject):
         self.lane.update()
         self.panel.refresh()
 
+    @property
+    def loading(self) -> bool:
+        return self._loading is not None and self._loading.running
+
+    def shutdown(self) -> None:
+        if self._loading is not None:
+            self._loading.stop()
+            self._loading = None
+
     def _load(self, path: str | None) -> None:
         self._song_path = path
-        song = None
-        if path is not None:
-            try:
-                song = SongAnalysis.load(path)
-            except AmdError as error:
-                self.window.report_error("Song", str(error))
+        self._show(None)
+        self.shutdown()
+        if path is None:
+            return
+        self.window.statusBar().showMessage(f"Analysing the song {path}…", 5000)
+        loader = SongLoader(path)
+        loader.loaded.connect(self._on_loaded)
+        loader.failed.connect(self._on_failed)
+        self._loading = WorkerThread(loader, self)
+        self._loading.thread.setObjectName("song analysis")
+        self._loading.start()
+
+    def _on_loaded(self, path: str, song: SongAnalysis) -> None:
+        if path == self._song_path:  # not replaced while it was being analysed
+            self._show(song)
+
+    def _on_failed(self, path: str, message: str) -> None:
+        if path == self._song_path:
+            self.window.report_error("Song", message)
+
+    def _show(self, song: SongAnalysis | None) -> None:
         self.song = song
         self.lane.set_song(song)
         self.panel.set_song(song)
-        self.player.set_song(path if song is not None else None)
+        self.player.set_song(song.path if song is not None else None)
 
     def _scrub(self, frame: float) -> None:
         self.window.playback.pause()

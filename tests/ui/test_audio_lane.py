@@ -199,7 +199,8 @@ def test_the_studio_gets_an_audio_lane_that_follows_the_document_and_the_clock(m
     assert music.lane.isVisible() and music.panel.isVisible()
     music.lane.song_dropped.emit(song_path)
     assert window.editor.timeline.settings.audio == song_path
-    assert music.lane.song is not None and music.player.song is not None
+    qtbot.waitUntil(lambda: music.song is not None, timeout=30_000)  # analysed on a worker thread
+    assert music.lane.song is music.song and music.player.song is not None
     # the lane shares the timeline's frame axis
     beat = float(music.song.beat_frames[2])
     assert music.lane.beat_xs()[2] == pytest.approx(window.timeline_view.x_of(beat))
@@ -209,3 +210,14 @@ def test_the_studio_gets_an_audio_lane_that_follows_the_document_and_the_clock(m
     assert "Beat Align Score: " in music.panel.score.text() and "(" in music.panel.score.text()
     window.undo_stack.undo()  # the song goes as it came
     assert window.editor.timeline.settings.audio is None and music.lane.song is None
+
+
+def test_a_song_that_cannot_be_read_is_reported_and_the_lane_stays_empty(make_studio, qtbot, tmp_path):
+    window = make_studio()
+    broken = tmp_path / "broken.wav"
+    broken.write_bytes(b"RIFF not really a wave file")
+    window.music.set_song_path(str(broken))
+    qtbot.waitUntil(lambda: not window.music.loading, timeout=30_000)
+    qtbot.waitUntil(lambda: any("Song" in e for e in window.errors), timeout=5_000)
+    assert window.music.song is None and window.music.lane.song is None
+    assert "broken.wav" in " ".join(window.errors)
