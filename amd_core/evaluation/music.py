@@ -231,6 +231,7 @@ def evaluate_music(
         beat_align_real=confidence_interval(real_scores),
         fid_k=scaled_fid(np.stack(real_k), np.stack(gen_k)),
         fid_g=scaled_fid(np.stack(real_g), np.stack(gen_g)),
-        fid_k_real_split=scaled_fid(np.stack(real_k), np.stack(train_k)),
-        fid_g_real_split=scaled_fid(np.stack(real_g), np.stack(train_g)),
+        # The floor needs real motion of the train split (NaN when the folder lists none).
+        fid_k_real_split=scaled_fid(np.stack(real_k), np.stack(train_k)) if len(train_k) > 1 else float("nan"),
+        fid_g_real_split=scaled_fid(np.stack(real_g), np.stack(train_g)) if len(train_g) > 1 else float("nan"),
     )

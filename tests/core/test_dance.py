@@ -199,3 +199,21 @@ def test_the_shipped_dance_model_dances_to_a_song(tmp_path):
                if isinstance(i, SegmentResult)]
     joints = stitch(results).joints
     assert joints.shape == (80, 22, 3) and np.isfinite(joints).all()
+
+
+def test_amd_eval_only_music_reports_beat_align_and_fids(dataset, dance_model, tmp_path, capsys):
+    import shutil
+
+    from amd_core.cli import main
+
+    folder = tmp_path / "hml"
+    shutil.copytree(dataset, folder)
+    listing = folder / "music.jsonl"  # the tiny dataset has no test split: call its train tracks test
+    listing.write_text(listing.read_text().replace('"split": "train"', '"split": "test"'))
+    report = tmp_path / "report"
+    assert main(["eval", "--only", "music", "--model", str(dance_model), "--data", str(folder), "--steps", "2",
+                 "--music-dances", "2", "--report", str(report)]) == 0
+    result = json.loads((report / "music.json").read_text())
+    assert result["dances"] == 2 and 0 <= result["beat_align_score"]["mean"] <= 1
+    assert {"fid_k", "fid_g", "beat_align_score_shuffled"} <= set(result)
+    assert "Beat Align Score" in capsys.readouterr().out
