@@ -47,7 +47,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sampler", choices=("amd", "ddim"), default="amd", help="sampler (default: the paper's)")
     parser.add_argument("--model", default="default", help="checkpoint name or folder (default: the embedded one)")
     parser.add_argument("--mode", choices=MODES, default="amd", help="AMD or one of the paper's compound baselines")
-    parser.add_argument("--bf16", action="store_true", help="bfloat16 autocast while sampling")
+    parser.add_argument("--precision", choices=("auto", "fp32", "bf16"), default="auto",
+                        help="sampling precision: auto takes bfloat16 where the hardware runs it natively "
+                             "(about twice as fast, motion within a few percent), else fp32")
     parser.add_argument("--fps", type=int, default=20, help="BVH frame rate (20, 30 or 60)")
     parser.add_argument("--units", choices=("cm", "m", "mm"), default="cm", help="BVH units (default cm)")
     parser.add_argument("--music", type=Path, default=None, metavar="SONG",
@@ -103,6 +105,16 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         save_project(path, Timeline(segments, settings))
 
 
+def sampling_dtype(precision: str) -> torch.dtype | None:
+    if precision == "bf16":
+        return torch.bfloat16
+    if precision == "fp32":
+        return None
+    from amd_core.diffusion.sampler import preferred_dtype
+
+    return preferred_dtype("cpu")
+
+
 def run(args: argparse.Namespace) -> int:
     import torch
     from tqdm import tqdm
@@ -135,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(
         checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
-        dtype=torch.bfloat16 if args.bf16 else None)
+        dtype=sampling_dtype(args.precision))
     results = []
     bar = tqdm(total=len(requests) * args.steps, desc="amd generate", unit="step", disable=args.no_progress)
     with bar:

@@ -42,10 +42,14 @@ def checkpoint_loader(model: str, steps: int | None = None) -> GeneratorFactory:
 
     def load() -> LoadedModel:
         from amd_core.checkpoint import load_checkpoint
+        from amd_core.diffusion.sampler import preferred_dtype
         from amd_core.generation.generator import Generator
 
         checkpoint = load_checkpoint(model)
-        settings = {} if steps is None else {"steps": steps}
+        # bfloat16 where the CPU runs it natively: about twice as fast for nearly the same motion.
+        settings = {"dtype": preferred_dtype("cpu")}
+        if steps is not None:
+            settings["steps"] = steps
         generator = Generator.from_checkpoint(checkpoint, **settings)
         config = checkpoint.config
         trained = getattr(config, "data_id", "") != "untrained"
