@@ -28,13 +28,16 @@ def leave_a_core_for_the_interface() -> None:
     """Let the model use every core but one, so painting and input never queue behind it.
 
     On a 2-core machine two model threads plus the GUI thread and Mesa's rasteriser thrash:
-    a sampling step then takes several times longer than on one thread.
+    a sampling step then takes several times longer than on one thread. The worker thread's
+    Python code between model calls also holds the interpreter lock; a shorter switch interval
+    hands it back to the GUI thread sooner.
     """
     import os
 
     import torch
 
     torch.set_num_threads(max(1, (os.cpu_count() or 2) - 1))
+    sys.setswitchinterval(0.001)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
