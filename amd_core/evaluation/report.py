@@ -82,18 +82,18 @@ def compound_tables(result: CompoundResult) -> str:
     keys = ("r_precision_top1", "r_precision_top3", "fid", "mm_dist", "diversity")
     header = ["Method", "R-prec. top 1 ↑", "top 3 ↑", "FID ↓", "MM dist. ↓", "Diversity →"]
     single = [[row.single.name, *(_cell(row.single.metrics.get(k)) for k in keys)] for row in result.rows.values()]
-    seam_header = ["Method", "peak jerk at seam (m/s³) →", "foot skating (share of contact frames) ↓",
+    seam_header = ["Method", "peak jerk at seam (m/s³, 95% interval) →", "foot skating (share of contact frames) ↓",
                    "skating speed (m/s) ↓", "ground penetration (mean cm) ↓", "frames sinking > 2 cm ↓"]
     named = [(row.single.name, row.seams) for row in result.rows.values()]
     if result.captured_seams is not None:
         named.insert(1, (f"Real motion, captured windows only ({result.captured_seams.motions})", result.captured_seams))
-    seams = [[name, f"{s.peak_jerk:.1f} ± {s.peak_jerk_std:.1f}", f"{s.skating_ratio:.3f}", f"{s.skating_speed:.3f}",
+    seams = [[name, f"{s.peak_jerk:.1f} ± {s.peak_jerk_ci95:.1f}", f"{s.skating_ratio:.3f}", f"{s.skating_speed:.3f}",
               f"{100 * s.penetration_mean:.2f}", f"{s.penetration_ratio:.3f}"] for name, s in named]
     return markdown_table(header, single) + "\n" + markdown_table(seam_header, seams)
 
 
 def duration_table(cv: CrossValidation | None, shipped: DurationMetrics | None) -> str:
-    header = ["Predictor", "Brier ↓", "cross-entropy ↓", "accuracy ↑", "mean |error| (frames) ↓"]
+    header = ["Predictor", "Brier ↓", "cross-entropy ↓", "accuracy ↑", "mean abs. error (frames) ↓"]
     rows = []
     if cv is not None:
         summary = cv.summary()
@@ -163,8 +163,8 @@ def plot_compound_metrics(result: CompoundResult, path: Path) -> Path:
     left.bar(titles, [f.mean for f in fid], yerr=[f.half_width for f in fid], color="#3b7dd8", capsize=4)
     left.set_title("FID of the segments (95% interval)")
     jerk = [result.rows[n].seams for n in names]
-    right.bar(titles, [s.peak_jerk for s in jerk], yerr=[s.peak_jerk_std for s in jerk], color="#d8843b", capsize=4)
-    right.set_title("peak jerk at the seam (m/s³, ± std)")
+    right.bar(titles, [s.peak_jerk for s in jerk], yerr=[s.peak_jerk_ci95 for s in jerk], color="#d8843b", capsize=4)
+    right.set_title("peak jerk at the seam (m/s³, 95% interval)")
     for axes in (left, right):
         axes.tick_params(axis="x", labelrotation=20)
     figure.tight_layout()
@@ -180,9 +180,10 @@ def verdict(result: CompoundResult) -> list[str]:
     amd = result.rows["amd"]
     real_jerk = result.rows["truth"].seams.peak_jerk
     lines = []
-    for mode, row in result.rows.items():
-        if mode in ("truth", "amd"):
-            continue
+    fid_wins = seam_wins = 0
+    baselines = [mode for mode in result.rows if mode not in ("truth", "amd")]
+    for mode in baselines:
+        row = result.rows[mode]
         fid_a, fid_b = amd.single.metrics["fid"], row.single.metrics["fid"]
         if fid_a.mean + fid_a.half_width < fid_b.mean - fid_b.half_width:
             fid_word = "lower (better), beyond both intervals"
@@ -192,9 +193,15 @@ def verdict(result: CompoundResult) -> list[str]:
             fid_word = "not lower"
         gap_a, gap_b = abs(amd.seams.peak_jerk - real_jerk), abs(row.seams.peak_jerk - real_jerk)
         seam_word = "closer to" if gap_a < gap_b else "farther from"
+        fid_wins += fid_a.mean < fid_b.mean
+        seam_wins += gap_a < gap_b
         lines.append(f"- AMD against {MODE_NAMES[mode]}: FID {fid_a.mean:.3f} vs {fid_b.mean:.3f}, {fid_word}; "
                      f"peak seam jerk {amd.seams.peak_jerk:.1f} vs {row.seams.peak_jerk:.1f} m/s³, "
                      f"{seam_word} the real transitions' {real_jerk:.1f}.")
+    if baselines:
+        lines.insert(0, f"The paper finds AMD ahead of its baselines in FID and at the seams. Here AMD has the lower "
+                        f"FID against {fid_wins} of {len(baselines)} baselines and the seam jerk closer to the real "
+                        f"transitions against {seam_wins} of {len(baselines)}:\n")
     return lines
 
 

@@ -121,6 +121,7 @@ class SeamSummary:
 
     peak_jerk: float              # mean over motions of the largest jerk in the seam window, m/s^3
     peak_jerk_std: float
+    peak_jerk_ci95: float         # half-width of the 95% interval of that mean
     jerk_curve: np.ndarray        # (2*window+1,) mean jerk at each offset from the seam
     skating_ratio: float
     skating_speed: float          # m/s
@@ -145,6 +146,7 @@ class SeamSummary:
         return cls(
             peak_jerk=float(peaks.mean()),
             peak_jerk_std=float(peaks.std()),
+            peak_jerk_ci95=float(1.96 * peaks.std() / np.sqrt(len(peaks))),
             jerk_curve=curves.mean(axis=0),
             skating_ratio=ratio,
             skating_speed=speed,
@@ -156,7 +158,7 @@ class SeamSummary:
 
     def to_dict(self) -> dict:
         return {
-            "peak_jerk": self.peak_jerk, "peak_jerk_std": self.peak_jerk_std,
+            "peak_jerk": self.peak_jerk, "peak_jerk_std": self.peak_jerk_std, "peak_jerk_ci95": self.peak_jerk_ci95,
             "jerk_curve": [float(v) for v in self.jerk_curve],
             "skating_ratio": self.skating_ratio, "skating_speed": self.skating_speed,
             "penetration_mean": self.penetration_mean, "penetration_max": self.penetration_max,

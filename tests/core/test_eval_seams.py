@@ -106,3 +106,16 @@ def test_bad_joint_arrays_are_refused():
     bad[3, 4, 1] = np.nan
     with pytest.raises(InvalidInputError, match="NaN"):
         ground_penetration(bad)
+
+
+def test_summary_interval_of_the_peak_jerk():
+    calm = TwoSegmentMotion(standing(60), np.ones((60, 4)), seam=30)
+    jumps = []
+    for size in (0.1, 0.3):
+        joints = standing(60)
+        joints[30:, :, 0] += size
+        jumps.append(TwoSegmentMotion(joints, np.ones((60, 4)), seam=30))
+    summary = SeamSummary.of([calm, *jumps])
+    peaks = np.array([0.0, 2 * 0.1 * FPS**3, 2 * 0.3 * FPS**3])
+    assert summary.peak_jerk == pytest.approx(peaks.mean())
+    assert summary.peak_jerk_ci95 == pytest.approx(1.96 * peaks.std() / np.sqrt(3), abs=1e-6)
