@@ -18,7 +18,7 @@ def test_first_start_opens_the_example_as_an_untitled_project():
     assert path is None  # saving asks for a name: the example itself is never overwritten
     assert EXAMPLE_PROJECT.exists()
     assert [s.prompt for s in timeline.segments] == [
-        "a person walks forward", "then bows politely", "then waves the right hand"]
+        "a person walks forward", "a person waves the right hand", "a person walks backward"]
 
 
 def test_a_project_on_the_command_line_is_opened(tmp_path: Path):
