@@ -105,7 +105,10 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         save_project(path, Timeline(segments, settings))
 
 
-def sampling_dtype(precision: str) -> torch.dtype | None:
+def sampling_dtype(precision: str):
+    """The --precision choice as a sampling dtype (None: float32)."""
+    import torch
+
     if precision == "bf16":
         return torch.bfloat16
     if precision == "fp32":
@@ -116,7 +119,6 @@ def sampling_dtype(precision: str) -> torch.dtype | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import torch
     from tqdm import tqdm
 
     from amd_core.checkpoint import load_checkpoint

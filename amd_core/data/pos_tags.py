@@ -147,7 +147,7 @@ IRREGULAR_VERBS = {
     "swinging": "swing", "getting": "get", "cutting": "cut", "hitting": "hit",
     "chopping": "chop", "chopped": "chop", "clapping": "clap", "clapped": "clap",
     "cupping": "cup", "cupped": "cup", "dropping": "drop", "dropped": "drop",
-    "tiptoes": "tiptoe", "tiptoeing": "tiptoe", "lets": "let", "letting": "let", "lying": "lie",
+    "tiptoes": "tiptoe", "tiptoeing": "tiptoe", "letting": "let", "lying": "lie",
     "lay": "lie", "does": "do", "did": "do", "done": "do", "doing": "do", "rose": "rise", "risen": "rise",
     "sat": "sit", "sitting": "sit", "dove": "dive", "crept": "creep", "rolling": "roll",
 }

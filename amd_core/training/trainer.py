@@ -30,7 +30,7 @@ from amd_core.text.factory import make_text_encoder
 from amd_core.training import distributed as dist_tools
 from amd_core.training.batches import SegmentPool, TrainingBatch, assemble_batch, sample_items
 from amd_core.training.config import TrainingConfig
-from amd_core.training.data_source import TrainingData, load_training_data
+from amd_core.training.data_source import load_training_data
 from amd_core.training.ema import WeightAverage
 from amd_core.training.music_source import MusicPool, load_music_pools, sample_music_items
 from amd_core.training.state import has_state, load_state, save_state

@@ -18,13 +18,9 @@ def loaded_model():
     import torch
 
     from amd_core.checkpoint import find_checkpoint
-    from amd_core.errors import CheckpointError
     from amd_studio.ui.worker import checkpoint_loader
 
-    try:
-        find_checkpoint("dance")
-    except CheckpointError:
-        pytest.skip("the dance model is not in assets/models")
+    find_checkpoint("dance")  # shipped in assets/models: its absence is a failure
     torch.set_num_threads(1)
     return checkpoint_loader("dance", 4)()
 

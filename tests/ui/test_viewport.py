@@ -20,8 +20,7 @@ def viewport(make_studio, qtbot):
     window = make_studio(timeline)
     view = window.viewport
     qtbot.waitUntil(lambda: view.renderer is not None or view.gl_error is not None, timeout=10_000)
-    if view.renderer is None:
-        pytest.skip(f"no OpenGL 3.3 on this display: {view.gl_error}")
+    assert view.renderer is not None, f"no OpenGL 3.3 on this display: {view.gl_error}"
     return view
 
 
