@@ -19,8 +19,9 @@ HOP_LENGTH = 512
 TEMPOGRAM_BINS = 384
 
 
-@dataclass(frozen=True)
 class MusicFeatureLayout:
+    """Where each part of a 438-d music row lives (read-only class attributes)."""
+
     mfcc = slice(0, 20)
     mfcc_delta = slice(20, 40)
     chroma = slice(40, 52)
