@@ -8,21 +8,21 @@ the positions; reading the file back and running its kinematics reproduces the j
 
 from __future__ import annotations
 
-from types import MappingProxyType
-
 import io
-import os
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from amd_core.atomic_files import write_text_atomically
 from amd_core.bvh.resample import resample_motion
 from amd_core.bvh.smpl_pose import CHILDREN, LEAVES, smpl_offsets, solve_local_rotations
 from amd_core.errors import InvalidInputError
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS, bone_lengths
+
 
 def _depth_first(joint: int = 0) -> tuple[int, ...]:
     return (joint,) + tuple(j for child in CHILDREN[joint] for j in _depth_first(child))
@@ -67,14 +67,7 @@ def write_bvh(
     """
     text = bvh_text(joints, fps=fps, units=units, euler_order=euler_order, source_fps=source_fps,
                     joint_names=joint_names, skeleton=skeleton)
-    path = Path(path)
-    partial = path.with_name(path.name + ".partial")
-    with open(partial, "w", encoding="ascii", newline="\n") as handle:
-        handle.write(text)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(partial, path)
-    return path
+    return write_text_atomically(path, text, newline="\n")
 
 
 def bvh_text(

@@ -21,8 +21,19 @@ import numpy as np
 import torch
 from torch import nn
 
-from amd_core.checkpoint.config import CONFIG_FILE, DEFAULT_DIFFUSION, WEIGHTS_FILE, CheckpointConfig
-from amd_core.checkpoint.files import check_tensors, sha256_of, stored_shapes, verify_hash, write_atomically
+from amd_core.atomic_files import replace_atomically, write_text_atomically
+from amd_core.checkpoint.config import (
+    CONFIG_FILE,
+    DEFAULT_DIFFUSION,
+    WEIGHTS_FILE,
+    CheckpointConfig,
+)
+from amd_core.checkpoint.files import (
+    check_tensors,
+    sha256_of,
+    stored_shapes,
+    verify_hash,
+)
 from amd_core.checkpoint.search import find_checkpoint
 from amd_core.errors import AmdError, CheckpointError, InvalidInputError
 
@@ -106,7 +117,8 @@ def save_checkpoint(
     from safetensors.torch import save_file
 
     weights = folder / WEIGHTS_FILE
-    write_atomically(weights, lambda path: save_file(tensors, path, metadata={"format": "pt"}))
+    weights.parent.mkdir(parents=True, exist_ok=True)
+    replace_atomically(weights, lambda path: save_file(tensors, path, metadata={"format": "pt"}))
     config = CheckpointConfig(
         denoiser=denoiser.config.to_dict(),
         text_encoder=spec,
@@ -123,7 +135,7 @@ def save_checkpoint(
         files={WEIGHTS_FILE: {"sha256": sha256_of(weights), "bytes": weights.stat().st_size}},
     )
     text = config.to_json()
-    write_atomically(folder / CONFIG_FILE, lambda path: Path(path).write_text(text, encoding="utf-8"))
+    write_text_atomically(folder / CONFIG_FILE, text)
     return config
 
 

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from collections import OrderedDict
 from pathlib import Path
 
 import torch
 
+from amd_core.atomic_files import replace_atomically
 from amd_core.text.encoder import TextEncoder
 
 
@@ -120,12 +119,5 @@ class CachedTextEncoder(TextEncoder):
             "cache_id": self.cache_id,
             "truncated": json.dumps(sorted(k for k, (_, cut) in disk.items() if cut)),
         }
-        # Written beside the target and renamed, so an interrupted run leaves the old file.
-        handle, temporary = tempfile.mkstemp(dir=self.folder, suffix=".tmp")
-        os.close(handle)
-        try:
-            save_file({k: row for k, (row, _) in disk.items()}, temporary, metadata=meta)
-            os.replace(temporary, self.disk_file)
-        finally:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
+        rows = {k: row for k, (row, _) in disk.items()}
+        replace_atomically(self.disk_file, lambda temporary: save_file(rows, temporary, metadata=meta))

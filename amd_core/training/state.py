@@ -13,7 +13,6 @@ interrupted save is recognised instead of silently resuming from mixed steps.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save_file
 
+from amd_core.atomic_files import replace_atomically, write_text_atomically
 from amd_core.errors import CheckpointError
 
 STATE_FOLDER = "training_state"
@@ -49,10 +49,8 @@ def has_state(out_dir: str | Path) -> bool:
 
 
 def _atomic_save(tensors: dict[str, torch.Tensor], path: Path, step: int) -> None:
-    temporary = path.with_suffix(".tmp")
-    save_file({k: v.detach().cpu().contiguous() for k, v in tensors.items()}, str(temporary),
-              metadata={"step": str(step)})
-    os.replace(temporary, path)
+    tensors = {k: v.detach().cpu().contiguous() for k, v in tensors.items()}
+    replace_atomically(path, lambda temporary: save_file(tensors, temporary, metadata={"step": str(step)}))
 
 
 def _optimizer_tensors(state: dict[str, Any]) -> tuple[dict[str, torch.Tensor], list[dict]]:
@@ -101,9 +99,7 @@ def save_state(
     tensors, groups = _optimizer_tensors(optimizer)
     _atomic_save(tensors, folder / "optimizer.safetensors", step)
     document = {"step": step, "param_groups": groups, "history": history, "settings": settings}
-    temporary = folder / "state.json.tmp"
-    temporary.write_text(json.dumps(document, indent=1), encoding="utf-8")
-    os.replace(temporary, folder / "state.json")
+    write_text_atomically(folder / "state.json", json.dumps(document, indent=1))
 
 
 def _read_tensors(path: Path, step: int) -> dict[str, torch.Tensor]:
