@@ -14,11 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from amd_core.data.folder import Caption, parse_caption_line
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.normalizer import Normalizer
 from amd_core.training.batches import Clip, ClipPair, SegmentPool
-
-FPS = 20
 
 
 @dataclass(frozen=True)
@@ -48,22 +47,10 @@ def _split_names(folder: Path, split: str) -> list[str]:
     return [line.strip() for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
 
 
-def read_captions(path: Path) -> list[tuple[str, float, float]]:
-    """(caption, start seconds, end seconds) of each line; 0, 0 means the whole clip."""
-    entries = []
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
-        if not line.strip():
-            continue
-        parts = line.split("#")
-        if len(parts) < 4:
-            raise FileFormatError(path, "expected 'caption#tokens#start#end'", line=number)
-        try:
-            start, end = float(parts[2] or 0.0), float(parts[3] or 0.0)
-        except ValueError as error:
-            raise FileFormatError(path, f"bad time span {parts[2]!r}..{parts[3]!r}", line=number) from error
-        start, end = (0.0, 0.0) if np.isnan(start) or np.isnan(end) else (start, end)
-        entries.append((parts[0].strip(), start, end))
-    return entries
+def read_captions(path: Path) -> list[Caption]:
+    """The caption lines of a `texts/NAME.txt` file, parsed as the data package reads them."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    return [parse_caption_line(line, path, number) for number, line in enumerate(lines, start=1) if line.strip()]
 
 
 def _clips_of(folder: Path, name: str, normalizer: Normalizer, min_frames: int) -> list[Clip]:
@@ -77,13 +64,11 @@ def _clips_of(folder: Path, name: str, normalizer: Normalizer, min_frames: int) 
     normalised = normalizer.normalize(motion).astype(np.float32)
     whole: list[str] = []
     spans: dict[tuple[int, int], list[str]] = {}
-    for caption, start, end in read_captions(text_path):
-        if not caption:
-            continue
-        if start == 0.0 and end == 0.0:
-            whole.append(caption)
+    for caption in read_captions(text_path):
+        if caption.whole:
+            whole.append(caption.text)
         else:
-            spans.setdefault((int(start * FPS), int(end * FPS)), []).append(caption)
+            spans.setdefault(caption.rows(len(normalised)), []).append(caption.text)
     clips = []
     if whole and len(normalised) >= min_frames:
         clips.append(Clip(normalised, tuple(whole), name))

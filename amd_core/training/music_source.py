@@ -64,7 +64,7 @@ def _clip_captions(folder: Path, name: str) -> tuple[str, ...]:
     path = folder / "texts" / f"{name}.txt"
     if not path.is_file():
         return ()
-    return tuple(c for c, start, end in read_captions(path) if c and start == 0.0 and end == 0.0)
+    return tuple(caption.text for caption in read_captions(path) if caption.whole)
 
 
 def load_music_pools(folder: str | Path, normalizer: Normalizer, min_frames: int = 40) -> MusicPools | None:
