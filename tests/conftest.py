@@ -30,3 +30,14 @@ def reference_clip(shared_data: Path) -> dict:
         "mean": np.load(folder / "Mean.npy"),
         "std": np.load(folder / "Std.npy"),
     }
+
+
+@pytest.fixture(scope="module")
+def one_torch_thread():
+    """Small models on a shared 2-core machine run far faster on one thread (restored after)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

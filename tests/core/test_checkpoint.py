@@ -31,13 +31,7 @@ from amd_core.normalizer import Normalizer
 TINY = dict(latent_dim=64, num_layers=2, num_heads=2, ff_dim=128)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Small models on a shared 2-core machine run far faster on one thread."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 @pytest.fixture(autouse=True)

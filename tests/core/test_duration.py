@@ -26,13 +26,7 @@ from amd_core.errors import InvalidInputError
 LENGTHS = np.array([48, 80, 120, 160, 192])
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Small models on a shared 2-core machine run far faster on one thread."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def clustered(n: int, seed: int = 0, dim: int = 32):
