@@ -47,6 +47,7 @@ class GenerationController(QObject):
         # cancelled prediction jobs that have not returned yet (a model may be loading)
         self._retiring: list[WorkerThread] = []
         self._last_preview = 0.0
+        self._cancelling = False
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
         self._any_finished = False
@@ -146,6 +147,7 @@ class GenerationController(QObject):
         worker.job_failed.connect(self._on_job_failed)
         worker.finished.connect(self._on_job_done)
         self._job = WorkerThread(worker)
+        self._cancelling = False
         self.busy_changed.emit(True)
         self._job.start()
 
@@ -153,6 +155,8 @@ class GenerationController(QObject):
     def cancel(self) -> None:
         if self._job is not None:
             self._job.worker.cancel()
+            # Progress already queued from the worker is stale now: it must not move the bars on.
+            self._cancelling = True
             self.message.emit("Cancelling…")
 
     def shutdown(self) -> None:
@@ -180,7 +184,7 @@ class GenerationController(QObject):
 
     def _on_progress(self, segment_id: str, step: int, total: int, joints: np.ndarray) -> None:
         index = self._index(segment_id)
-        if index is None:
+        if index is None or self._cancelling:
             return
         timeline = self.editor.timeline
         timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
