@@ -30,6 +30,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     build.add_argument("--include", action="append", metavar="PATTERN",
                        help="only clips whose name matches this shell pattern (repeatable)")
     build.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
+    build.add_argument("--no-mirror", action="store_true",
+                       help="leave out the left-right mirror image of each clip (on by default: it doubles the "
+                       "data and teaches left from right)")
+    build.add_argument("--partners", type=int, default=2,
+                       help="clips of other actions each clip leads into, as joined transitions (default 2)")
     build.add_argument("--no-progress", action="store_true", help="no progress bar")
     build.set_defaults(func=run_build)
 
@@ -61,7 +66,7 @@ def run_build(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     summary = build_dataset(
         args.source, args.src, args.out, args.seed, workers=args.workers, include=include,
-        overwrite=args.overwrite, progress=not args.no_progress,
+        overwrite=args.overwrite, progress=not args.no_progress, mirror=not args.no_mirror, partners=args.partners,
     )
     print(summary.table())
     print(f"written to {args.out} in {time.perf_counter() - started:.1f} s")

@@ -11,9 +11,13 @@ The folder it writes:
     pairs.jsonl               consecutive segments for the autoregressive model (see pairs.py)
     dataset.json              id, licence, attribution, settings and the summary
 
-NAME is a source clip, or ``FIRST__SECOND`` for a motion joined from two clips of one split
-(see transitions.py); joined motions appear in pairs.jsonl only, never in the split lists, so
-single-segment training sees each real clip once and the statistics are those of real clips.
+NAME is a source clip, ``mirror-CLIP`` for its left-right mirror image (see mirror.py: the
+captions swap "left" and "right"; a mirror is in its source clip's split), or ``FIRST__SECOND``
+for a motion joined from two clips of one split (see transitions.py); joined motions appear in
+pairs.jsonl only, never in the split lists, so single-segment training sees each clip and its
+mirror once and the statistics are those of captured (and mirrored) clips. Each clip long
+enough leads into `partners` clips of other contents, so the model sees every action change
+into several others: the case of a timeline.
 
 Every random choice (captions, splits, windows, transition partners) is drawn from a generator
 seeded by the build seed and the clip's name, and clips are converted in a pool whose results
@@ -22,6 +26,7 @@ are taken in order, so the same source and seed give byte-identical folders.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import multiprocessing
 import shutil
@@ -37,6 +42,7 @@ from tqdm import tqdm
 from amd_core.data import bandai, deepmimic
 from amd_core.data.captions import captions_for_clip, clip_seed
 from amd_core.data.clips import TARGET_FPS, SourceClip
+from amd_core.data.mirror import mirror_caption, mirror_joints, mirror_label, mirrored_name
 from amd_core.data.pairs import Pair, Segment, write_pairs
 from amd_core.data.pos_tags import token_string
 from amd_core.data.splits import SPLIT_NAMES, split_clips
@@ -46,7 +52,8 @@ from amd_core.data.windows import MAX_FRAMES, MIN_FRAMES, REPETITIVE_CONTENTS, w
 from amd_core.errors import AmdError, FileFormatError, InvalidInputError
 from amd_core.features import canonical_joints_to_features, canonicalize_joints, features_to_joints
 
-BUILDER_VERSION = 1
+BUILDER_VERSION = 2
+DEFAULT_PARTNERS = 2
 OUTPUT_NAMES = (
     "new_joint_vecs", "new_joints", "texts", "train.txt", "val.txt", "test.txt", "all.txt",
     "Mean.npy", "Std.npy", "pairs.jsonl", "dataset.json",
@@ -90,6 +97,7 @@ class BuildSummary:
     source: str
     seed: int
     clips: int = 0
+    mirrored: int = 0
     frames: int = 0
     captions: int = 0
     window_pairs: int = 0
@@ -108,7 +116,7 @@ class BuildSummary:
 
     def to_json(self) -> dict:
         return {
-            "clips": self.clips, "frames": self.frames, "hours": round(self.hours, 4),
+            "clips": self.clips, "mirrored_clips": self.mirrored, "frames": self.frames, "hours": round(self.hours, 4),
             "captions": self.captions, "pairs": {"window": self.window_pairs, "transition": self.transition_pairs},
             "joined_motions": self.transitions, "clips_under_min_frames": self.short_clips,
             "splits": self.splits, "pairs_per_split": self.pairs_per_split,
@@ -118,7 +126,8 @@ class BuildSummary:
     def table(self) -> str:
         lines = [
             f"source {self.source}, seed {self.seed}",
-            f"clips        {self.clips} ({self.hours:.2f} h at 20 fps; {self.short_clips} under {MIN_FRAMES} frames)",
+            f"clips        {self.clips} ({self.hours:.2f} h at 20 fps; {self.short_clips} under {MIN_FRAMES} frames)"
+            + (f", and {self.mirrored} mirrored" if self.mirrored else ""),
             f"captions     {self.captions}",
             f"pairs        {self.window_pairs + self.transition_pairs} ({self.window_pairs} windows of one clip, "
             f"{self.transition_pairs} transitions between clips)",
@@ -161,10 +170,15 @@ class _Failure:
         return FileFormatError(self.path, self.problem, self.line)
 
 
-def _convert_clip(job: tuple[str, SourceClip]) -> ConvertedMotion | _Failure:
-    kind, clip = job
+def _convert_clip(job: tuple[str, SourceClip, bool]) -> list[ConvertedMotion] | _Failure:
+    """The clip, and its mirror image when asked for (the source is read once for both)."""
+    kind, clip, mirror = job
     try:
-        return convert(clip.name, SOURCES[kind].load(clip))
+        joints = SOURCES[kind].load(clip)
+        motions = [convert(clip.name, joints)]
+        if mirror:
+            motions.append(convert(mirrored_name(clip.name), mirror_joints(joints)))
+        return motions
     except AmdError as error:
         return _Failure.of(error)
 
@@ -236,19 +250,20 @@ def _window_pairs(clip: SourceClip, motion: ConvertedMotion, captions: list[str]
 
 
 def _transition_plan(
-    clips: dict[str, SourceClip], motions: dict[str, ConvertedMotion], splits: dict[str, list[str]], seed: int, blend: int
+    clips: dict[str, SourceClip], motions: dict[str, ConvertedMotion], splits: dict[str, list[str]], seed: int,
+    partners: int,
 ) -> list[tuple[str, str, str]]:
-    """(split, first, second): each clip long enough leads into a clip of another content, same split."""
+    """(split, first, second): each clip long enough leads into `partners` clips of other contents, same split."""
     plan = []
     for split in SPLIT_NAMES:
         # The cut keeps MIN_FRAMES rows on each side (and a frame after it for the velocity).
         leads = [n for n in splits[split] if len(motions[n].canonical) >= MIN_FRAMES + 2]
         follows = [n for n in splits[split] if len(motions[n].canonical) >= MIN_FRAMES + 1]
         for first in leads:
-            partners = [n for n in follows if clips[n].content != clips[first].content]
-            if partners:
-                second = partners[int(_rng(seed, "partner", first).integers(len(partners)))]
-                plan.append((split, first, second))
+            others = [n for n in follows if clips[n].content != clips[first].content]
+            if others:
+                picks = _rng(seed, "partner", first).choice(len(others), size=min(partners, len(others)), replace=False)
+                plan += [(split, first, others[int(i)]) for i in picks]
     return plan
 
 
@@ -272,10 +287,14 @@ def build_dataset(
     overwrite: bool = False,
     progress: bool = True,
     blend: int = BLEND_FRAMES,
+    mirror: bool = True,
+    partners: int = DEFAULT_PARTNERS,
 ) -> BuildSummary:
     """Convert every clip of `source_path` into the HumanML3D-format folder `out` (module docstring)."""
     if source not in SOURCES:
         raise InvalidInputError(f"unknown source {source!r}; choose one of {', '.join(SOURCES)}")
+    if partners < 1:
+        raise InvalidInputError(f"each clip needs at least one transition partner, got --partners {partners}")
     kind = SOURCES[source]
     clips_found, orphans = kind.find(Path(source_path))
     chosen = [clip for clip in clips_found if include is None or include(clip)]
@@ -287,7 +306,7 @@ def build_dataset(
     # spawn, not fork: the parent may hold torch or BLAS threads that a fork would copy mid-state.
     pool = multiprocessing.get_context("spawn").Pool(workers) if workers > 1 else None
     try:
-        return _build(source, kind, chosen, orphans, out, seed, pool, progress, blend)
+        return _build(source, kind, chosen, orphans, out, seed, pool, progress, blend, mirror, partners)
     finally:
         if pool is not None:
             pool.terminate()
@@ -295,22 +314,38 @@ def build_dataset(
 
 def _build(
     source: str, kind: SourceKind, chosen: list[SourceClip], orphans: list[Path], out: Path, seed: int,
-    pool, progress: bool, blend: int,
+    pool, progress: bool, blend: int, mirror: bool, partners: int,
 ) -> BuildSummary:
     summary = BuildSummary(source=source, seed=seed, skipped=sorted(p.name for p in orphans))
     clips = {clip.name: clip for clip in chosen}
     motions: dict[str, ConvertedMotion] = {}
     captions: dict[str, list[str]] = {}
-    for motion in _map(_convert_clip, [(source, clip) for clip in chosen], pool, "clips", progress):
-        clip = clips[motion.name]
-        motions[motion.name] = motion
-        _write_motion(out, motion)
-        captions[clip.name] = captions_for_clip(clip.content, clip.style, clip_seed(seed, clip.name))
-        summary.captions += _write_texts(out, clip.name, [(captions[clip.name], 0, 0)])
-        summary.frames += motion.rows
-        summary.short_clips += motion.rows < MIN_FRAMES
+    mirror_of: dict[str, str] = {}
+    for converted in _map(_convert_clip, [(source, clip, mirror) for clip in chosen], pool, "clips", progress):
+        original = clips[converted[0].name]
+        original_captions = captions_for_clip(original.content, original.style, clip_seed(seed, original.name))
+        for motion in converted:
+            if motion.name == original.name:
+                clip, clip_captions = original, original_captions
+                summary.frames += motion.rows
+                summary.short_clips += motion.rows < MIN_FRAMES
+            else:
+                clip = dataclasses.replace(original, name=motion.name, content=mirror_label(original.content))
+                clip_captions = [mirror_caption(c) for c in original_captions]
+                clips[clip.name] = clip
+                mirror_of[clip.name] = original.name
+                summary.mirrored += 1
+            motions[motion.name] = motion
+            captions[clip.name] = clip_captions
+            _write_motion(out, motion)
+            summary.captions += _write_texts(out, clip.name, [(clip_captions, 0, 0)])
 
+    # A mirror goes where its clip goes, so no side of a capture is on both sides of a split.
     splits = split_clips(((c.name, c.content) for c in chosen), seed)
+    split_of = {name: split for split in SPLIT_NAMES for name in splits[split]}
+    for name, original in mirror_of.items():
+        splits[split_of[original]].append(name)
+    splits = {split: sorted(names) for split, names in splits.items()}
     for split in SPLIT_NAMES:
         (out / f"{split}.txt").write_text("".join(f"{name}\n" for name in splits[split]), encoding="utf-8")
     (out / "all.txt").write_text("".join(f"{name}\n" for name in sorted(clips)), encoding="utf-8")
@@ -322,7 +357,7 @@ def _build(
     for split in SPLIT_NAMES:
         for name in splits[split]:
             pairs += _window_pairs(clips[name], motions[name], captions[name], split, seed)
-    plan = _transition_plan(clips, motions, splits, seed, blend)
+    plan = _transition_plan(clips, motions, splits, seed, partners)
     seams: dict[str, tuple[str, str, str, int]] = {}
     jobs = []
     for split, first, second in plan:
@@ -353,6 +388,7 @@ def _build(
         "source": source, "seed": seed, "builder_version": BUILDER_VERSION,
         "license": kind.licence, "attribution": kind.attribution,
         "fps": TARGET_FPS, "min_frames": MIN_FRAMES, "max_frames": MAX_FRAMES, "blend_frames": blend,
+        "mirrored": mirror, "transition_partners": partners,
         "summary": summary.to_json(),
     }  # fmt: skip
     (out / "dataset.json").write_text(json.dumps(info, indent=2, sort_keys=True) + "\n", encoding="utf-8")

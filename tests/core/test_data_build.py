@@ -71,7 +71,8 @@ def test_clips_and_labels_are_found_in_both_datasets(bandai):
 def test_folder_layout_and_summary(built):
     out, summary = built
     names = _names(out, "all")
-    assert summary.clips == len(names) == 43
+    assert summary.clips == summary.mirrored == 43 and len(names) == 86
+    assert sorted(n for n in names if n.startswith("mirror-")) == sorted(f"mirror-{n}" for n in names if not n.startswith("mirror-"))
     for name in names:
         features = np.load(out / "new_joint_vecs" / f"{name}.npy")
         joints = np.load(out / "new_joints" / f"{name}.npy")
@@ -140,7 +141,8 @@ def test_captions_are_humanml3d_lines(built):
                 assert word.isalpha() and word.islower() and pos in UNIVERSAL_POS
         text = " ".join(line.split("#")[0] for line in lines)
         if "_wave-right-hand_" in name:
-            assert "right" in text and ("wave" in text or "waves" in text)
+            side, other = ("left", "right") if name.startswith("mirror-") else ("right", "left")
+            assert side in text and other not in text and ("wave" in text or "waves" in text)
         if "_active_" in name:  # the style is put in words
             adverbials, adjectives = STYLE_PHRASES["active"]
             assert any(phrase in text for phrase in adverbials + adjectives), text
@@ -203,10 +205,37 @@ def test_transitions_are_as_smooth_as_the_clips_they_join(built):
         seam = pair.current.start
         at_seam = _speeds(joined[max(0, seam - 6):seam + 6]).max()
         inside = max(_speeds(first).max(), _speeds(second).max())
-        assert at_seam <= inside, (pair.current.motion, at_seam, inside)
+        # A wave of one hand into a wave of the other brings one hand down as the other begins:
+        # their speeds meet at the seam, a little over either clip's fastest (10% at most seen).
+        assert at_seam <= 1.15 * inside, (pair.current.motion, at_seam, inside)
         # the root does not jump: its step at the seam is like its steps inside the clips
         root_step = np.linalg.norm(np.diff(joined[seam - 3:seam + 4, 0], axis=0), axis=-1).max()
         assert root_step <= max(np.linalg.norm(np.diff(m[:, 0], axis=0), axis=-1).max() for m in (first, second)) * 1.05
+
+
+def test_mirrors_move_the_other_side_and_say_so(built):
+    out, _ = built
+    for name in [n for n in _names(out, "all") if "_wave-right-hand_" in n and not n.startswith("mirror-")][:5]:
+        joints = np.load(out / "new_joints" / f"{name}.npy")
+        mirrored = np.load(out / "new_joints" / f"mirror-{name}.npy")
+        assert joints[:, 21, 1].max() > joints[:, 20, 1].max() + 0.2  # the right wrist goes up...
+        assert mirrored[:, 20, 1].max() > mirrored[:, 21, 1].max() + 0.2  # ...and in the mirror the left
+        # the same path, reflected across the starting heading
+        np.testing.assert_allclose(mirrored[:, 0, [0, 2]] * [-1, 1], joints[:, 0, [0, 2]], atol=0.02)
+        captions = (out / "texts" / f"mirror-{name}.txt").read_text()
+        assert "left" in captions and "right" not in captions
+    splits = {n: s for s in ("train", "val", "test") for n in _names(out, s)}
+    assert all(splits[f"mirror-{n}"] == splits[n] for n in splits if not n.startswith("mirror-"))
+
+
+def test_each_clip_leads_into_two_other_actions(built):
+    out, _ = built
+    transitions = [p for p in read_pairs(out / "pairs.jsonl") if p.kind == "transition"]
+    leads: dict[str, set[str]] = {}
+    for pair in transitions:
+        first, second = pair.current.motion.split("__")
+        leads.setdefault(first, set()).add(second)
+    assert max(len(v) for v in leads.values()) == 2 and np.mean([len(v) for v in leads.values()]) > 1.5
 
 
 def _digest(folder: Path) -> dict[str, str]:
@@ -228,7 +257,8 @@ def test_command_line_builds_and_refuses_to_overwrite(bandai, tmp_path, capsys):
             "--workers", "1", "--no-progress", "--include", "dataset-1_bow_normal_001", "--include", "dataset-1_bye_normal_001"]
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert "clips        2" in printed and "captions     8" in printed and "bow 1, bye 1" in printed
+    assert "clips        2" in printed and "and 2 mirrored" in printed and "captions     16" in printed
+    assert "bow 1, bye 1" in printed
     assert main(args) == 2
     assert "--overwrite" in capsys.readouterr().err
     assert main(args + ["--overwrite"]) == 0
