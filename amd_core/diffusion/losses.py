@@ -9,6 +9,12 @@ positions = ric (Eq. 9), rotations = rot6d (Eq. 10), velocities = root angular v
 root linear velocity + local joint velocities, three averages summed (Eq. 11), foot = foot
 contacts (Eq. 12); total = the weighted sum (Eq. 13). Averaging over each part's numbers
 keeps the terms comparable whatever their width, so the weights mean what they say.
+
+One term beyond the paper, off unless its weight is set: foot_skate, the predicted velocity
+of each foot joint on the frames where the real motion has that foot in contact, squared in
+units of the velocity channels' standard deviation (so it needs the normaliser's Mean/Std).
+The paper's terms score velocities and contacts apart, so a prediction can hold both nearly
+right and still let a planted foot drift: feet slide. This term ties the two together.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
@@ -26,8 +32,9 @@ from amd_core.errors import InvalidInputError
 from amd_core.features import FeatureLayout
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
+from amd_core.skeleton import FOOT_JOINTS
 
-LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot")
+LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate")
 
 
 @dataclass(frozen=True)
@@ -39,6 +46,7 @@ class LossWeights:
     rotations: float = 1.0
     velocities: float = 1.0
     foot: float = 1.0
+    foot_skate: float = 0.0
 
     def __post_init__(self) -> None:
         for name in LOSS_TERMS:
@@ -63,9 +71,35 @@ def _masked_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, 
     return (per_frame * weight).sum() / weight.sum().clamp_min(1.0)
 
 
+@dataclass(frozen=True)
+class FeatureStatistics:
+    """Mean and Std (263,) of the normalised space, for terms measured in real units."""
+
+    mean: torch.Tensor
+    std: torch.Tensor
+
+    def to(self, device: torch.device | str) -> "FeatureStatistics":
+        return FeatureStatistics(self.mean.to(device), self.std.to(device))
+
+
+_FOOT_VELOCITY_CHANNELS = [FeatureLayout.local_vel.start + 3 * j + k for j in FOOT_JOINTS for k in range(3)]
+
+
+def foot_skate(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+    """Mean squared foot velocity (in Std units) where the real motion's foot is in contact."""
+    channels = torch.tensor(_FOOT_VELOCITY_CHANNELS, device=pred.device)
+    contact_channels = slice(FeatureLayout.foot_contact.start, FeatureLayout.foot_contact.stop)
+    velocity = pred[..., channels].float() * stats.std[channels] + stats.mean[channels]
+    velocity = (velocity / stats.std[channels]).reshape(*pred.shape[:2], len(FOOT_JOINTS), 3)
+    contact = target[..., contact_channels].float() * stats.std[contact_channels] + stats.mean[contact_channels]
+    contact = (contact > 0.5).float() * weight[..., None]
+    return (velocity.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
+
+
 def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
-                      weights: LossWeights = LossWeights()) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 and their weighted total, over valid frames only."""
+                      weights: LossWeights = LossWeights(),
+                      stats: FeatureStatistics | None = None) -> dict[str, torch.Tensor]:
+    """The named terms of Eq. 8-12 (and foot_skate, with `stats`) and their weighted total, over valid frames only."""
     if pred.shape != target.shape or pred.shape[-1] != 263:
         raise InvalidInputError(
             f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, 263)")
@@ -82,7 +116,11 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                        + _masked_mse(pred, target, weight, layout.local_vel)),
         "foot": _masked_mse(pred, target, weight, layout.foot_contact),
     }
-    terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS)
+    if weights.foot_skate > 0 and stats is None:
+        raise InvalidInputError("the foot_skate term needs the feature statistics (Mean/Std): pass stats")
+    if stats is not None:
+        terms["foot_skate"] = foot_skate(pred, target, weight, stats)
+    terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 
 
@@ -96,6 +134,7 @@ def training_losses(
     *,
     t: torch.Tensor | None = None,
     noise: torch.Tensor | None = None,
+    stats: FeatureStatistics | None = None,
 ) -> dict[str, torch.Tensor]:
     """Noise x0 (B,F,263, normalised) to a random timestep, predict it back, score the prediction."""
     b, device = x0.shape[0], x0.device
@@ -110,4 +149,4 @@ def training_losses(
     cond = cond.with_drop(cond.drop | drop)
     x_t = schedule.q_sample(x0, t, noise)
     pred = model(x_t, t, cond, generator=generator)
-    return motion_loss_terms(pred, x0, cond.frame_mask, weights)
+    return motion_loss_terms(pred, x0, cond.frame_mask, weights, stats)

@@ -59,6 +59,9 @@ class TrainingConfig:
     val_every: int = 500
     val_batches: int = 8
     checkpoint_every: int = 500
+    # Weights of the loss terms (amd_core.diffusion.losses.LossWeights) that differ from 1, e.g.
+    # {"foot_skate": 1.0}: the paper's terms all weigh 1 and foot_skate is off by default.
+    loss_weights: dict[str, float] = field(default_factory=dict)
     duration: DurationTrainingConfig = field(default_factory=DurationTrainingConfig)
 
     def __post_init__(self) -> None:
@@ -79,6 +82,11 @@ class TrainingConfig:
             raise InvalidInputError(f"training config: ema_decay must lie in [0, 1), got {self.ema_decay}")
         if self.learning_rate <= 0:
             raise InvalidInputError(f"training config: learning_rate must be positive, got {self.learning_rate}")
+        if not isinstance(self.loss_weights, dict):
+            raise InvalidInputError(f"training config: loss_weights must be an object of term weights, got {self.loss_weights!r}")
+        from amd_core.diffusion.losses import LossWeights
+
+        LossWeights.from_dict(self.loss_weights)  # unknown terms or negative weights fail here, not at step 1
         if not 1 <= self.min_frames <= self.max_frames:
             raise InvalidInputError(
                 f"training config: need 1 <= min_frames <= max_frames, got {self.min_frames}..{self.max_frames}"

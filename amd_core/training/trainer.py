@@ -21,7 +21,7 @@ from typing import Any
 
 import torch
 
-from amd_core.diffusion.losses import LossWeights, training_losses
+from amd_core.diffusion.losses import FeatureStatistics, LossWeights, training_losses
 from amd_core.diffusion.schedule import GaussianSchedule
 from amd_core.errors import AmdError, CheckpointError, InvalidInputError
 from amd_core.model.config import DenoiserConfig
@@ -124,7 +124,7 @@ def _load_initial_weights(model: AmdDenoiser, source: str) -> None:
 def validation_loss(model: AmdDenoiser, data: SegmentPool, table: TextEmbeddingTable,
                     rows: dict[str, int], config: TrainingConfig, schedule: GaussianSchedule,
                     weights: LossWeights, device: torch.device, bf16: bool,
-                    music: MusicPool | None = None) -> float:
+                    music: MusicPool | None = None, stats: FeatureStatistics | None = None) -> float:
     """Mean total loss over `config.val_batches` fixed batches of the validation split."""
     generator = torch.Generator().manual_seed(_VALIDATION_SEED)
     was_training = model.training
@@ -135,7 +135,7 @@ def validation_loss(model: AmdDenoiser, data: SegmentPool, table: TextEmbeddingT
             for _ in range(config.val_batches):
                 batch = _batch(data, table, rows, config, model.config.max_past_frames, generator, device, music)
                 with _autocast(device, bf16):
-                    terms = training_losses(model, schedule, batch.x0, batch.cond, weights, generator)
+                    terms = training_losses(model, schedule, batch.x0, batch.cond, weights, generator, stats=stats)
                 total += float(terms["total"])
     finally:
         model.train(was_training)
@@ -220,7 +220,8 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
     settings = {"config": config.to_dict(), "model": model_config.to_dict(), "world_size": group.world_size}
 
     schedule = GaussianSchedule()
-    weights = LossWeights()
+    weights = LossWeights.from_dict(config.loss_weights)
+    stats = FeatureStatistics(torch.from_numpy(data.normalizer.mean), torch.from_numpy(data.normalizer.std)).to(device)
     network = dist_tools.wrap_model(model, group)
     network.config = model_config  # training_losses reads the drop rate from model.config
     model.train()
@@ -246,7 +247,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         batch = _batch(data.train, table, rows, config, model_config.max_past_frames, batch_rng, device,
                        music.train if music is not None else None)
         with _autocast(device, config.bf16):
-            terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng)
+            terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng, stats=stats)
         loss = terms["total"]
         if not torch.isfinite(loss):
             raise InvalidInputError(
@@ -271,7 +272,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
             val_model = ema.averaged if ema is not None else model
             history["val"].append([step, validation_loss(val_model, data.val, table, rows, config,
                                                          schedule, weights, device, config.bf16,
-                                                         music.val if music is not None else None)])
+                                                         music.val if music is not None else None, stats)])
             if progress is not None:
                 progress.write(f"step {step}: val loss {history['val'][-1][1]:.4f}")
         if step % config.checkpoint_every == 0 and step < config.steps:

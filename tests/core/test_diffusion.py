@@ -288,3 +288,25 @@ def test_sampling_refuses_bad_requests(model, cond):
     model.train()
     with pytest.raises(InvalidInputError, match="model.eval"):
         sample(model, cond, 24)
+
+
+def test_foot_skate_scores_a_planted_foot_that_drifts():
+    from amd_core.diffusion.losses import FeatureStatistics, LossWeights, motion_loss_terms
+    from amd_core.features import FeatureLayout
+
+    stats = FeatureStatistics(torch.zeros(263), torch.full((263,), 0.5))
+    target = torch.zeros(1, 10, 263)
+    target[..., FeatureLayout.foot_contact] = 2.0  # 1.0 once denormalised: every foot planted
+    still, sliding = torch.zeros_like(target), torch.zeros_like(target)
+    left_ankle_x = FeatureLayout.local_vel.start + 3 * 7
+    sliding[..., left_ankle_x] = 1.0  # 0.5 m per frame: a planted ankle sliding along x
+    mask = torch.ones(1, 10, dtype=torch.bool)
+    weights = LossWeights(foot_skate=1.0)
+    assert float(motion_loss_terms(still, target, mask, weights, stats)["foot_skate"]) == 0.0
+    slid = motion_loss_terms(sliding, target, mask, weights, stats)
+    assert float(slid["foot_skate"]) == pytest.approx(0.25)  # (1 std)^2 on one of four feet
+    # a foot in the air may move: no contact, no penalty
+    target[..., FeatureLayout.foot_contact] = 0.0
+    assert float(motion_loss_terms(sliding, target, mask, weights, stats)["foot_skate"]) == 0.0
+    with pytest.raises(InvalidInputError, match="statistics"):
+        motion_loss_terms(sliding, target, mask, weights)
