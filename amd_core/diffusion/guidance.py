@@ -4,6 +4,15 @@
     x0 = guided(x_t, t)                                          # one forward of batch 2B
 
 With w = 1 the unconditional branch is skipped and the batch stays B.
+
+Two unconditional branches (`mode`):
+  "paper"      drops the text and the past motion together, as the paper trains its 10%
+               unconditional rows: w then amplifies "continue the previous segment" as
+               strongly as the prompt, and a continuation tends to keep doing what it did.
+  "keep_past"  drops only the current text (the random text mask RM trains that case) and
+               keeps the past: w amplifies only what the prompt adds to the past, so a new
+               prompt in a timeline is performed rather than the previous one continued.
+On a first segment (no past) the two coincide.
 """
 
 from __future__ import annotations
@@ -12,10 +21,13 @@ from dataclasses import dataclass
 
 import torch
 
+from amd_core.errors import InvalidInputError
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser, DenoiserContext
 
 DEFAULT_GUIDANCE = 2.5
+GUIDANCE_MODES = ("paper", "keep_past")
+DEFAULT_GUIDANCE_MODE = "paper"
 
 
 def combine_guidance(x0_uncond: torch.Tensor, x0_cond: torch.Tensor, guidance: float) -> torch.Tensor:
@@ -33,10 +45,14 @@ class GuidedDenoiser:
     batch_size: int
 
     @classmethod
-    def prepare(cls, model: AmdDenoiser, cond: DenoiserCondition, guidance: float) -> "GuidedDenoiser":
+    def prepare(cls, model: AmdDenoiser, cond: DenoiserCondition, guidance: float,
+                mode: str = DEFAULT_GUIDANCE_MODE) -> "GuidedDenoiser":
+        if mode not in GUIDANCE_MODES:
+            raise InvalidInputError(f"unknown guidance mode {mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
         if guidance == 1.0:
             return cls(model, model.encode_context(cond), guidance, cond.batch_size)
-        both = DenoiserCondition.cat([cond, cond.unconditional()])
+        uncond = cond.unconditional() if mode == "paper" else cond.without_text()
+        both = DenoiserCondition.cat([cond, uncond])
         return cls(model, model.encode_context(both), guidance, cond.batch_size)
 
     def __call__(self, x_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:

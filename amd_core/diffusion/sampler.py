@@ -33,7 +33,7 @@ from typing import Iterator
 import torch
 from torch import nn
 
-from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, GuidedDenoiser
+from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES, GuidedDenoiser
 from amd_core.diffusion.schedule import GaussianSchedule
 from amd_core.errors import InvalidInputError
 from amd_core.model.condition import DenoiserCondition
@@ -121,6 +121,7 @@ class _Plan:
     cond: DenoiserCondition
     timesteps: list[int]
     guidance: float
+    guidance_mode: str
     sampler: str
     eta: float
     dtype: torch.dtype | None
@@ -144,6 +145,7 @@ def sample_progressive(
     eta: float = 0.0,
     dtype: torch.dtype | None = None,
     noise: torch.Tensor | None = None,
+    guidance_mode: str = DEFAULT_GUIDANCE_MODE,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
@@ -158,6 +160,8 @@ def sample_progressive(
             f"frames={frames} but the condition's frame_mask has {cond.frames} frames; make them agree")
     if not (isinstance(guidance, (int, float)) and math.isfinite(guidance)):
         raise InvalidInputError(f"the guidance weight must be a finite number (the paper uses 2.5), got {guidance!r}")
+    if guidance_mode not in GUIDANCE_MODES:
+        raise InvalidInputError(f"unknown guidance mode {guidance_mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
     if not eta >= 0.0:
         raise InvalidInputError(f"DDIM eta must be >= 0, got {eta}")
     schedule = schedule or GaussianSchedule()
@@ -172,7 +176,7 @@ def sample_progressive(
         noise = torch.randn(shape, generator=generator, device=device)
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
-    plan = _Plan(model, cond, timesteps, float(guidance), sampler, float(eta), dtype, schedule,
+    plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
                  generator, known, known_values)
     return _loop(plan, noise.to(torch.float32))
 
@@ -185,7 +189,7 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
     with torch.no_grad():
         model = _inference_model(plan.model, plan.dtype)
     with torch.inference_mode(), _autocast(device, plan.dtype):
-        guided = GuidedDenoiser.prepare(model, plan.cond, plan.guidance)
+        guided = GuidedDenoiser.prepare(model, plan.cond, plan.guidance, plan.guidance_mode)
     total = len(plan.timesteps)
     for index, t in enumerate(plan.timesteps):
         t_next = plan.timesteps[index + 1] if index + 1 < total else None
@@ -239,10 +243,12 @@ def sample(
     eta: float = 0.0,
     dtype: torch.dtype | None = None,
     noise: torch.Tensor | None = None,
+    guidance_mode: str = DEFAULT_GUIDANCE_MODE,
 ) -> torch.Tensor:
     """Run `sample_progressive` to the end and return the final x0 (B, F, 263)."""
     last = None
     for last in sample_progressive(model, cond, frames, steps, guidance, sampler, generator, inpaint,
-                                   schedule=schedule, eta=eta, dtype=dtype, noise=noise):
+                                   schedule=schedule, eta=eta, dtype=dtype, noise=noise,
+                                   guidance_mode=guidance_mode):
         pass
     return last.x0

@@ -21,13 +21,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from amd_core.diffusion.guidance import DEFAULT_GUIDANCE
+from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES
 from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, sample_progressive
 from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
 from amd_core.duration import DurationEstimate
+from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
@@ -56,9 +57,19 @@ class Generator:
         sampler: str = "amd",
         dtype: torch.dtype | None = None,
         device: torch.device | str = "cpu",
+        guidance_mode: str = DEFAULT_GUIDANCE_MODE,
+        eta: float = 0.0,
+        seam: str = DEFAULT_SEAM,
+        seam_frames: int = SEAM_FRAMES,
     ):
         if sampler not in SAMPLERS:
             raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)}")
+        if guidance_mode not in GUIDANCE_MODES:
+            raise InvalidInputError(f"unknown guidance mode {guidance_mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
+        if not (isinstance(eta, (int, float)) and eta >= 0):
+            raise InvalidInputError(f"the DDIM eta must be a number >= 0, got {eta!r}")
+        if not isinstance(seam_frames, int) or seam_frames < 1:
+            raise InvalidInputError(f"the seam needs a whole number of frames >= 1, got {seam_frames!r}")
         if not isinstance(steps, int) or steps < 1:
             raise InvalidInputError(f"the number of sampling steps must be a whole number >= 1, got {steps!r}")
         if text_encoder.dim != model.config.text_dim:
@@ -75,6 +86,10 @@ class Generator:
         self.guidance = float(guidance)
         self.sampler = sampler
         self.dtype = dtype
+        self.guidance_mode = guidance_mode
+        self.eta = float(eta)
+        self.seam = check_seam(seam)
+        self.seam_frames = seam_frames
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
@@ -119,13 +134,14 @@ class Generator:
             )
         return self.duration_predictor.predict(self.embed([prompt])[0], max_frames=self.max_frames)
 
-    def _past(self, previous: SegmentResult) -> torch.Tensor:
-        """The previous segment's last P frames, normalised, (1, P', 263) with P' <= P."""
-        tail = np.asarray(previous.features[-self.past_frames :], dtype=np.float32)
+    def _past(self, previous: SegmentResult, rows: np.ndarray | None = None) -> torch.Tensor:
+        """The previous segment's last P frames (or the given rows), normalised, (1, P', 263) with P' <= P."""
+        tail = previous.features[-self.past_frames :] if rows is None else rows
+        tail = np.asarray(tail, dtype=np.float32)
         return self.normalizer.normalize(torch.from_numpy(tail)).to(self.device)[None]
 
     def condition(self, prompt: str, frames: int, previous: SegmentResult | None,
-                  music: np.ndarray | None = None) -> DenoiserCondition:
+                  music: np.ndarray | None = None, past_rows: np.ndarray | None = None) -> DenoiserCondition:
         text, has_text = self._embed_or_none(prompt)
         extra: dict[str, Any] = {}
         if music is not None:
@@ -143,7 +159,7 @@ class Generator:
         # A music-only previous segment has no prompt: its text is zeros, as in training.
         prev_text, _ = self._embed_or_none(previous.prompt)
         return DenoiserCondition.create(
-            text, frames, prev_text=prev_text, prev_motion=self._past(previous), **extra
+            text, frames, prev_text=prev_text, prev_motion=self._past(previous, past_rows), **extra
         )
 
     def _check_frames(self, frames: int) -> None:
@@ -170,7 +186,7 @@ class Generator:
         last = None
         for last in sample_progressive(
             self.model, cond, cond.frames, self.steps, self.guidance, self.sampler, generator,
-            inpaint, dtype=self.dtype,
+            inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -190,12 +206,46 @@ class Generator:
             duration = self.predict_duration(request.prompt)
             frames = duration.frames
         self._check_frames(frames)
-        cond = self.condition(request.prompt, frames, previous, request.music)
-        for item in self.sample_features(cond, request.seed, index):
+        joined = previous is not None and self.past_frames > 0
+        if joined and self.seam == "prefix":
+            stream = self._sample_with_prefix(request, frames, previous, index)
+        else:
+            cond = self.condition(request.prompt, frames, previous, request.music)
+            stream = self.sample_features(cond, request.seed, index)
+        blend = joined and self.seam == "inertialize"
+        for item in stream:
             if isinstance(item, Progress):
+                if blend:  # the preview shows the seam as the result will have it
+                    item = Progress(item.segment_index, item.step, item.total_steps, item.t,
+                                    inertialize(previous.features, item.preview_features, self.seam_frames))
                 yield item
             else:
-                yield SegmentResult(index, request.prompt, request.seed, frames, item, duration)
+                if blend:
+                    item = inertialize(previous.features, item, self.seam_frames)
+                yield SegmentResult(index, request.prompt, request.seed, frames, item, duration,
+                                    extra={"seam": self.seam if joined else "none"})
+
+    def _sample_with_prefix(self, request: SegmentRequest, frames: int, previous: SegmentResult,
+                            index: int) -> Iterator[Progress | np.ndarray]:
+        """The "prefix" seam: sample prefix + segment with the prefix held, then cut the prefix off."""
+        past, prefix = prefix_split(previous.features, self.past_frames, self.seam_frames)
+        rows = len(prefix)
+        if rows + frames > self.model.config.max_frames:
+            rows = max(0, self.model.config.max_frames - frames)
+            past, prefix = prefix_split(previous.features, self.past_frames, rows)
+        music = request.music
+        if music is not None and rows:
+            music = np.concatenate([np.repeat(music[:1], rows, axis=0), music], axis=0)
+        cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past)
+        values = torch.zeros(1, frames + rows, self.model.config.feature_dim, device=self.device)
+        values[0, :rows] = self.normalizer.normalize(torch.from_numpy(np.asarray(prefix, dtype=np.float32))).to(self.device)
+        mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)
+        mask[0, :rows] = True
+        for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values)):
+            if isinstance(item, Progress):
+                yield Progress(item.segment_index, item.step, item.total_steps, item.t, item.preview_features[rows:])
+            else:
+                yield item[rows:]
 
     def generate_timeline(
         self,

@@ -138,6 +138,10 @@ class DenoiserCondition:
         """The same rows with text and past dropped: the unconditional branch of guidance."""
         return dataclasses.replace(self, drop=torch.ones_like(self.drop))
 
+    def without_text(self) -> "DenoiserCondition":
+        """The same rows with only the current text dropped (past, previous text and music kept)."""
+        return dataclasses.replace(self, has_text=torch.zeros_like(self.has_text))
+
     def with_drop(self, drop: torch.Tensor) -> "DenoiserCondition":
         return dataclasses.replace(self, drop=drop.to(torch.bool))
 
