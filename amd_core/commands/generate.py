@@ -30,7 +30,9 @@ MUSIC_ONLY_PROMPT = "a person dances to the music"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from amd_core.diffusion.guidance import GUIDANCE_MODES
     from amd_core.generation.baselines import MODES
+    from amd_core.generation.seams import SEAM_METHODS
 
     parser = subparsers.add_parser(
         "generate",
@@ -42,9 +44,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--frames", nargs="+", default=["auto"], metavar="N|auto",
                         help="frames per segment (40..196 at 20 fps) or 'auto'; one value for all or one per prompt")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first segment; segment i uses seed+i")
-    parser.add_argument("--steps", type=int, default=50, help="sampling steps per segment (default 50)")
-    parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
-    parser.add_argument("--sampler", choices=("amd", "ddim"), default="amd", help="sampler (default: the paper's)")
+    parser.add_argument("--steps", type=int, default=None, help="sampling steps per segment (default: the model's, 50)")
+    parser.add_argument("--guidance", type=float, default=None,
+                        help="classifier-free guidance weight (default: the model's; the paper's is 2.5)")
+    parser.add_argument("--guidance-mode", choices=GUIDANCE_MODES, default=None,
+                        help="what guidance drops for its unconditional branch: text and past (paper) or only "
+                             "the text (keep_past); default: the model's")
+    parser.add_argument("--sampler", choices=("amd", "ddim"), default=None,
+                        help="the paper's denoise/re-diffuse sampler or DDIM (default: the model's)")
+    parser.add_argument("--eta", type=float, default=None, help="DDIM noise, 0..1 (default: the model's)")
+    parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
+                        help="how a segment joins the previous one: inertialize (blend the offset away), "
+                             "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
     parser.add_argument("--model", default="default", help="checkpoint name or folder (default: the embedded one)")
     parser.add_argument("--mode", choices=MODES, default="amd", help="AMD or one of the paper's compound baselines")
     parser.add_argument("--precision", choices=("auto", "fp32", "bf16"), default="auto",
@@ -149,9 +160,9 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(
         checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
-        dtype=sampling_dtype(args.precision))
+        guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, dtype=sampling_dtype(args.precision))
     results = []
-    bar = tqdm(total=len(requests) * args.steps, desc="amd generate", unit="step", disable=args.no_progress)
+    bar = tqdm(total=len(requests) * generator.steps, desc="amd generate", unit="step", disable=args.no_progress)
     with bar:
         for item in generate_compound(generator, requests, args.mode):
             if isinstance(item, SegmentResult):

@@ -40,6 +40,8 @@ from amd_core.generation.requests import (
 from amd_core.text.encoder import TextEncoder
 
 GenerationItem = Progress | SegmentResult
+# Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
+SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames")
 
 
 class Generator:
@@ -93,13 +95,21 @@ class Generator:
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
-        """From `amd_core.checkpoint.load_checkpoint`'s result."""
+        """From `amd_core.checkpoint.load_checkpoint`'s result.
+
+        Sampling settings not given (or given as None) come from the checkpoint's own
+        `diffusion` settings, where its model card says they were measured best, then from
+        the defaults of this class.
+        """
+        stored = getattr(getattr(checkpoint, "config", None), "diffusion", None) or {}
+        chosen = {key: stored[key] for key in SAMPLING_SETTINGS if key in stored}
+        chosen.update({key: value for key, value in settings.items() if value is not None})
         return cls(
             checkpoint.model,
             checkpoint.normalizer,
             checkpoint.text_encoder,
             getattr(checkpoint, "duration_predictor", None),
-            **settings,
+            **chosen,
         )
 
     @property
