@@ -58,6 +58,7 @@ class LoadedCheckpoint:
     name: str
     content_hash: str
     path: Path
+    caption_index: Any = None  # amd_core.text.familiarity.CaptionIndex of the training captions, if stored
 
     @property
     def model(self) -> nn.Module:
@@ -92,6 +93,7 @@ def save_checkpoint(
     diffusion: dict[str, Any] | None = None,
     fps: int = SUPPORTED_FPS,
     max_frames: int = 196,
+    caption_index=None,
 ) -> CheckpointConfig:
     """Write a checkpoint folder; `text_encoder` is an encoder, its spec dict, or its name."""
     from amd_core.text import text_encoder_dim
@@ -119,6 +121,12 @@ def save_checkpoint(
     weights = folder / WEIGHTS_FILE
     weights.parent.mkdir(parents=True, exist_ok=True)
     replace_atomically(weights, lambda path: save_file(tensors, path, metadata={"format": "pt"}))
+    files = {WEIGHTS_FILE: {"sha256": sha256_of(weights), "bytes": weights.stat().st_size}}
+    if caption_index is not None:
+        from amd_core.text.familiarity import CAPTIONS_FILE
+
+        caption_index.save(folder / CAPTIONS_FILE)
+        files[CAPTIONS_FILE] = {"sha256": sha256_of(folder / CAPTIONS_FILE), "bytes": (folder / CAPTIONS_FILE).stat().st_size}
     config = CheckpointConfig(
         denoiser=denoiser.config.to_dict(),
         text_encoder=spec,
@@ -129,10 +137,10 @@ def save_checkpoint(
         max_frames=int(max_frames),
         data_id=data_id,
         licence=licence,
-        diffusion=dict(diffusion or DEFAULT_DIFFUSION),
+        diffusion=dict(DEFAULT_DIFFUSION) | dict(diffusion or {}),
         step=int(step),
         metrics=dict(metrics or {}),
-        files={WEIGHTS_FILE: {"sha256": sha256_of(weights), "bytes": weights.stat().st_size}},
+        files=files,
     )
     text = config.to_json()
     write_text_atomically(folder / CONFIG_FILE, text)
@@ -234,5 +242,11 @@ def load_checkpoint(
             raise CheckpointError(
                 f"{source}: the {encoder.id} encoder gives {encoder.dim}-d embeddings but the "
                 f"denoiser takes {denoiser.config.text_dim}-d")
+    caption_index = None
+    from amd_core.text.familiarity import CAPTIONS_FILE, CaptionIndex
+
+    if CAPTIONS_FILE in config.files:  # verified with the other files above
+        caption_index = CaptionIndex.load(folder / CAPTIONS_FILE)
     return LoadedCheckpoint(config, denoiser, duration, encoder, normalizer,
-                            name=folder.name, content_hash=content_hash(config), path=folder)
+                            name=folder.name, content_hash=content_hash(config), path=folder,
+                            caption_index=caption_index)

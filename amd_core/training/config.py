@@ -62,6 +62,9 @@ class TrainingConfig:
     # Weights of the loss terms (amd_core.diffusion.losses.LossWeights) that differ from 1, e.g.
     # {"foot_skate": 1.0}: the paper's terms all weigh 1 and foot_skate is off by default.
     loss_weights: dict[str, float] = field(default_factory=dict)
+    # Sampling defaults written into the exported checkpoint's "diffusion" settings (with the
+    # schedule), e.g. {"guidance": 2.5, "guidance_mode": "keep_past", "seam": "inertialize"}.
+    sampling: dict[str, Any] = field(default_factory=dict)
     duration: DurationTrainingConfig = field(default_factory=DurationTrainingConfig)
 
     def __post_init__(self) -> None:
@@ -87,6 +90,12 @@ class TrainingConfig:
         from amd_core.diffusion.losses import LossWeights
 
         LossWeights.from_dict(self.loss_weights)  # unknown terms or negative weights fail here, not at step 1
+        from amd_core.generation.generator import SAMPLING_SETTINGS
+
+        unknown_sampling = sorted(set(self.sampling) - set(SAMPLING_SETTINGS))
+        if unknown_sampling:
+            raise InvalidInputError(
+                f"training config: unknown sampling setting(s) {unknown_sampling}; known are {list(SAMPLING_SETTINGS)}")
         if not 1 <= self.min_frames <= self.max_frames:
             raise InvalidInputError(
                 f"training config: need 1 <= min_frames <= max_frames, got {self.min_frames}..{self.max_frames}"

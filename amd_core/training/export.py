@@ -18,6 +18,7 @@ import torch
 from amd_core.checkpoint import save_checkpoint
 from amd_core.duration import evaluate_duration, train_duration_predictor
 from amd_core.text.encoder import TextEncoder
+from amd_core.text.familiarity import CaptionIndex
 from amd_core.training.config import TrainingConfig
 from amd_core.training.text_cache import TextEmbeddingTable
 
@@ -43,6 +44,13 @@ def fit_duration_predictor(table: TextEmbeddingTable, data: "TrainingData", conf
         return trained.model, trained.metrics.to_dict()
     metrics = evaluate_duration(trained.model, table.embeddings[[rows[c] for c in val_captions]], val_frames)
     return trained.model, metrics.to_dict()
+
+
+def training_caption_index(table: TextEmbeddingTable, data: "TrainingData") -> CaptionIndex:
+    """The training split's captions with the embeddings the model learnt them from."""
+    rows = table.row_index()
+    captions = sorted(data.train.captions())
+    return CaptionIndex.build(captions, table.embeddings[[rows[c] for c in captions]].float().numpy())
 
 
 def export_trained(
@@ -74,5 +82,7 @@ def export_trained(
         step=summary.steps,
         metrics=metrics,
         max_frames=config.max_frames,
+        diffusion=config.sampling or None,
+        caption_index=training_caption_index(table, data),
     )
     return out_dir, duration_metrics

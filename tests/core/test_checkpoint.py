@@ -273,3 +273,29 @@ def test_relative_paths_load_and_bare_names_search_only_the_model_folders(tmp_pa
     assert find_checkpoint("./here") == Path("./here")
     with pytest.raises(CheckpointError, match=r"no checkpoint named 'here'.*\./my-model"):
         find_checkpoint("here")
+
+
+def test_a_checkpoint_carries_its_training_captions_and_flags_far_prompts(tmp_path):
+    from amd_core.checkpoint import create_untrained_checkpoint, load_checkpoint, save_checkpoint
+    from amd_core.text import make_text_encoder
+    from amd_core.text.familiarity import CAPTIONS_FILE, CaptionIndex
+
+    encoder = make_text_encoder("minilm")
+    captions = ["a person walks forward", "someone waves the left hand", "a person bows politely",
+                "a person runs forward", "someone raises both hands"]
+    index = CaptionIndex.build(captions, encoder.encode(captions).embeddings.numpy())
+    create_untrained_checkpoint(tmp_path / "u", "default_small", latent_dim=64, num_layers=2, num_heads=4, ff_dim=128)
+    base = load_checkpoint(tmp_path / "u", load_text_encoder=False)
+    save_checkpoint(tmp_path / "c", denoiser=base.denoiser, normalizer=base.normalizer, text_encoder="minilm",
+                    caption_index=index, diffusion={"guidance_mode": "keep_past"})
+    loaded = load_checkpoint(tmp_path / "c")
+    assert loaded.config.diffusion["guidance_mode"] == "keep_past" and loaded.config.diffusion["num_timesteps"] == 1000
+    near = loaded.caption_index.nearest(encoder.encode(["somebody lifts the left arm and waves it"]).embeddings[0],
+                                        "somebody lifts the left arm and waves it")
+    assert near.nearest[0][0] == "someone waves the left hand" and near.familiar and near.warning() is None
+    far = loaded.caption_index.nearest(encoder.encode(["plays the violin"]).embeddings[0], "plays the violin")
+    assert not far.familiar and "far from anything" in far.warning()
+    # the index is covered by the checkpoint's hashes: a changed file is refused
+    (tmp_path / "c" / CAPTIONS_FILE).write_bytes(b"tampered")
+    with pytest.raises(Exception, match="hash|sha256|changed|modified"):
+        load_checkpoint(tmp_path / "c")
