@@ -161,6 +161,10 @@ def run(args: argparse.Namespace) -> int:
     generator = Generator.from_checkpoint(
         checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, dtype=sampling_dtype(args.precision))
+    for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
+        familiarity = generator.familiarity(prompt)
+        if familiarity is not None and familiarity.warning():
+            print(f"warning: {familiarity.warning()}")
     results = []
     bar = tqdm(total=len(requests) * generator.steps, desc="amd generate", unit="step", disable=args.no_progress)
     with bar:

@@ -92,6 +92,14 @@ class Generator:
         self.eta = float(eta)
         self.seam = check_seam(seam)
         self.seam_frames = seam_frames
+        self.caption_index = None  # the training captions, when the checkpoint has them
+
+    def familiarity(self, prompt: str):
+        """The prompt's nearest training captions (`amd_core.text.familiarity.Familiarity`),
+        or None when the checkpoint carries no caption index."""
+        if self.caption_index is None:
+            return None
+        return self.caption_index.nearest(self.embed([prompt])[0].float().cpu().numpy(), check_prompt(prompt))
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
@@ -104,13 +112,15 @@ class Generator:
         stored = getattr(getattr(checkpoint, "config", None), "diffusion", None) or {}
         chosen = {key: stored[key] for key in SAMPLING_SETTINGS if key in stored}
         chosen.update({key: value for key, value in settings.items() if value is not None})
-        return cls(
+        generator = cls(
             checkpoint.model,
             checkpoint.normalizer,
             checkpoint.text_encoder,
             getattr(checkpoint, "duration_predictor", None),
             **chosen,
         )
+        generator.caption_index = getattr(checkpoint, "caption_index", None)
+        return generator
 
     @property
     def past_frames(self) -> int:

@@ -295,6 +295,12 @@ def test_a_checkpoint_carries_its_training_captions_and_flags_far_prompts(tmp_pa
     assert near.nearest[0][0] == "someone waves the left hand" and near.familiar and near.warning() is None
     far = loaded.caption_index.nearest(encoder.encode(["plays the violin"]).embeddings[0], "plays the violin")
     assert not far.familiar and "far from anything" in far.warning()
+    from amd_core.generation.generator import Generator
+
+    generator = Generator.from_checkpoint(loaded)
+    assert generator.guidance_mode == "keep_past"  # the checkpoint's own sampling default
+    assert not generator.familiarity("plays the violin").familiar
+    assert generator.familiarity("a person jogs ahead").nearest[0][0] == "a person runs forward"
     # the index is covered by the checkpoint's hashes: a changed file is refused
     (tmp_path / "c" / CAPTIONS_FILE).write_bytes(b"tampered")
     with pytest.raises(Exception, match="hash|sha256|changed|modified"):
