@@ -10,7 +10,8 @@ HumanML3D-format tools (MDM, MoMask, T2M-GPT) save motions as `.npy` arrays of o
   so such a file cannot run code.
 
 BVH files this project writes (SMPL-22 joint names) convert back exactly; other skeletons
-convert where the dataset builder has a joint mapping (Bandai-Namco's), else a clear error.
+(Bandai-Namco, CMU, Mixamo, Rokoko, Unreal mannequin, ...) are mapped onto SMPL-22 by
+`amd_core.skeleton_profiles`, and one that cannot be mapped is refused naming what is missing.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from typing import Literal
 import numpy as np
 
 from amd_core.bvh import BvhMotion, read_bvh, write_bvh
-from amd_core.bvh.resample import resample_bvh_positions
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.features import FEATURE_DIM, features_to_joints, joints_to_features
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS
@@ -81,27 +81,35 @@ def load_npy_motion(path: str | Path, sample: int = 0, stats: str | Path | None 
 
 
 def smpl_joints_from_bvh(motion: BvhMotion, fps: float | None = None) -> tuple[np.ndarray, str]:
-    """SMPL-22 joint positions (F, 22, 3) at `fps` (default: the file's), and the skeleton's name.
+    """SMPL-22 joint positions (F, 22, 3) at `fps` (default: the file's), and the rig's name.
 
-    Resampling slerps the file's own rotations before kinematics, so bones stay rigid.
+    The skeleton is mapped onto SMPL-22 by `amd_core.skeleton_profiles` (SMPL-22 names, Bandai-Namco,
+    CMU, Mixamo, Rokoko, Unreal mannequin, or any humanoid named like them); one it cannot map is
+    refused with the SMPL joints it found no joint for. Resampling slerps the file's own rotations
+    before kinematics, so bones stay rigid.
     """
-    positions = motion.positions
-    if fps is not None and abs(fps - motion.fps) > 1e-6 * fps:
-        positions = resample_bvh_positions(motion, fps)
-    if set(JOINT_NAMES) <= set(motion.names):
-        return positions[:, [motion.names.index(n) for n in JOINT_NAMES]], "SMPL-22"
-    try:
-        from amd_core.data.bandai import mapping_matrix  # the dataset builder's joint mapping
+    from amd_core.skeleton_profiles import SkeletonDescription, map_onto_smpl
 
-        matrix = mapping_matrix(motion.names)
-    except (InvalidInputError, ImportError):
-        raise FileFormatError(
-            motion.path,
-            f"its skeleton ({motion.num_joints} joints: {', '.join(motion.names[:6])}, ...) has no mapping "
-            "onto SMPL-22; convert files with SMPL-22 joint names (as `amd convert` and Blender exports "
-            "of them write) or Bandai-Namco clips",
-        ) from None
-    return np.einsum("sj,fjc->fsc", matrix, positions), "Bandai-Namco"
+    mapping = map_onto_smpl(SkeletonDescription.of_bvh(motion), motion.path)
+    if fps is not None and abs(fps - motion.fps) > 1e-6 * fps:
+        positions, end_sites = _resampled_positions(motion, fps)
+    else:
+        positions, end_sites = motion.positions, motion.end_site_positions
+    return mapping.apply(positions, end_sites), mapping.rig
+
+
+def _resampled_positions(motion: BvhMotion, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Joint and End Site positions at `fps`: rotations slerped, translations blended, then kinematics."""
+    from amd_core.bvh.reader import forward_kinematics
+    from amd_core.bvh.resample import resample_motion, resample_positions
+    from amd_core.rotations import qrot
+
+    rotations, _ = resample_motion(motion.local_rotations, motion.positions[:, 0], motion.fps, fps)
+    translations = resample_positions(motion.local_translations, motion.fps, fps)
+    positions, world = forward_kinematics(motion.parents, rotations, translations)
+    parents = list(motion.end_site_parents)
+    offsets = np.broadcast_to(motion.end_site_offsets, (len(positions), len(parents), 3))
+    return positions, positions[:, parents] + qrot(world[:, parents], offsets)
 
 
 def convert(

@@ -44,31 +44,9 @@ from amd_core.data.clips import TARGET_FPS, SourceClip, resample_positions
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.skeleton import JOINT_NAMES
 
-# SMPL-22 joint -> ((Bandai joint, weight), ...); weights of a joint sum to 1.
-BANDAI_TO_SMPL: dict[str, tuple[tuple[str, float], ...]] = {
-    "pelvis": (("Hips", 1.0),),
-    "l_hip": (("UpperLeg_L", 1.0),),
-    "r_hip": (("UpperLeg_R", 1.0),),
-    "spine1": (("Spine", 1.0),),
-    "l_knee": (("LowerLeg_L", 1.0),),
-    "r_knee": (("LowerLeg_R", 1.0),),
-    "spine2": (("Spine", 0.3), ("Chest", 0.7)),
-    "l_ankle": (("Foot_L", 1.0),),
-    "r_ankle": (("Foot_R", 1.0),),
-    "spine3": (("Chest", 1.0),),
-    "l_foot": (("Toes_L", 1.0),),
-    "r_foot": (("Toes_R", 1.0),),
-    "neck": (("Neck", 1.0),),
-    "l_collar": (("Shoulder_L", 1.0),),
-    "r_collar": (("Shoulder_R", 1.0),),
-    "head": (("Head", 1.0),),
-    "l_shoulder": (("UpperArm_L", 1.0),),
-    "r_shoulder": (("UpperArm_R", 1.0),),
-    "l_elbow": (("LowerArm_L", 1.0),),
-    "r_elbow": (("LowerArm_R", 1.0),),
-    "l_wrist": (("Hand_L", 1.0),),
-    "r_wrist": (("Hand_R", 1.0),),
-}
+# SMPL-22 joint -> ((Bandai joint, weight), ...); weights of a joint sum to 1. The table is the
+# Bandai-Namco skeleton profile's (import and export share it).
+from amd_core.skeleton_profiles.profiles import BANDAI_TO_SMPL  # noqa: E402
 
 DATASET_FOLDER = re.compile(r"Bandai-Namco-Research-Motiondataset-(\d+)$")
 LICENCE = "CC BY-NC 4.0"

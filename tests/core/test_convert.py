@@ -152,11 +152,20 @@ def test_bad_inputs_give_clear_errors(tmp_path, capsys, make, arguments, message
     assert not (tmp_path / "x.bvh").exists()
 
 
-def test_foreign_skeleton_bvh_is_a_clear_error(tmp_path, shared_data, capsys):
+def test_cmu_bvh_converts_through_its_skeleton_profile(tmp_path, shared_data, capsys):
     source = shared_data / "bvh_fixtures" / "cmu_12_01_walk.bvh"
-    assert main(["convert", str(source), str(tmp_path / "walk.npy")]) == 2
+    assert main(["convert", str(source), str(tmp_path / "walk.npy")]) == 0
+    assert "(CMU, " in capsys.readouterr().out
+    assert np.load(tmp_path / "walk.npy").shape[1:] == (22, 3)
+
+
+def test_unmappable_skeleton_bvh_is_a_clear_error(tmp_path, shared_data, capsys):
+    source = shared_data / "bvh_fixtures" / "rotation_first_root.bvh"  # Hips, Spine, Head, LeftLeg
+    assert main(["convert", str(source), str(tmp_path / "x.npy")]) == 2
     err = capsys.readouterr().err
-    assert "cmu_12_01_walk.bvh" in err and "no mapping onto SMPL-22" in err
+    assert "rotation_first_root.bvh" in err and "no mapping onto SMPL-22" in err
+    assert "l_wrist" in err and "Hips, Spine, Head, LeftLeg" in err
+    assert not (tmp_path / "x.npy").exists()
 
 
 def test_help_says_features_are_denormalised(capsys):
