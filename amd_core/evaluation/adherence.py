@@ -1,0 +1,336 @@
+"""Prompt adherence: does the model do what a paraphrased prompt asks, alone and in a long timeline?
+
+    prompts = load_prompts()                                   # {class: [prompt, ...]}
+    result = evaluate_adherence(generator, prompts, AdherenceSettings(seeds=3))
+    print(adherence_tables(result))
+
+Every prompt of `adherence_prompts.json` (paraphrases written for this benchmark, none a
+caption of the training data) names one action class of the kinematic probe
+(`amd_core.evaluation.probe`). Two settings are judged by the probe:
+
+  alone      each prompt generated as a first segment with `seeds` seeds;
+  timeline   one long timeline (`timeline_segments` segments) ordered so that every class
+             follows every other kind of action (travel, hand, bow), each segment judged in
+             its own frame where the one before left off (`timeline_order`).
+
+"Takes" measures how far two seeds of the same prompt and past lie apart: the mean joint
+distance between the two motions, frame by frame, after moving each frame's pelvis onto the
+same spot on the floor (cm). A model whose takes lie a few centimetres apart gives the user
+nothing to choose from.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+
+from amd_core.errors import InvalidInputError
+from amd_core.evaluation.probe import (
+    CLASSES,
+    Measurements,
+    THRESHOLDS,
+    Thresholds,
+    classify,
+    gesture_of,
+    kind_of,
+    measure,
+    side_of,
+)
+
+PROMPTS_FILE = "adherence_prompts.json"
+KINDS = ("travel", "hand", "bow")
+
+
+def load_prompts(path: str | Path | None = None) -> dict[str, list[str]]:
+    """{class: prompts} from `path`, or the package's own `adherence_prompts.json`."""
+    if path is None:
+        text = resources.files("amd_core.evaluation").joinpath(PROMPTS_FILE).read_text(encoding="utf-8")
+    else:
+        text = Path(path).read_text(encoding="utf-8")
+    classes = json.loads(text)["classes"]
+    unknown = sorted(set(classes) - set(CLASSES))
+    if unknown:
+        raise InvalidInputError(f"prompts for unknown action classes {unknown}; the probe knows {', '.join(CLASSES)}")
+    return {label: list(classes[label]) for label in CLASSES if classes.get(label)}
+
+
+@dataclass(frozen=True)
+class AdherenceSettings:
+    frames: int | None = 120          # feature rows per segment (None: the duration predictor's)
+    seeds: int = 3                    # seeds per prompt when generated alone
+    timeline_segments: int = 40
+    timeline_takes: bool = True       # a second take of every timeline segment (for the takes measure)
+    seed: int = 0
+    parts: tuple[str, ...] = ("alone", "timeline")
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1 or self.timeline_segments < 2:
+            raise InvalidInputError(f"adherence needs seeds >= 1 and timeline_segments >= 2, got {self.seeds} and "
+                                    f"{self.timeline_segments}")
+        unknown = set(self.parts) - {"alone", "timeline"}
+        if unknown:
+            raise InvalidInputError(f"unknown adherence parts {sorted(unknown)}; choose alone and/or timeline")
+
+
+def required_transitions(classes: Sequence[str]) -> set[tuple[str, str]]:
+    """(kind before, class) for every class and every kind other than its own."""
+    kinds = {kind_of(c) for c in classes}
+    return {(kind, label) for label in classes for kind in kinds if kind != kind_of(label)}
+
+
+def covered_transitions(order: Sequence[str]) -> set[tuple[str, str]]:
+    return {(kind_of(a), b) for a, b in zip(order, order[1:]) if kind_of(a) != kind_of(b)}
+
+
+def timeline_order(classes: Sequence[str], segments: int, seed: int = 0, beam: int = 64) -> list[str]:
+    """Classes for a timeline of `segments` segments in which every class follows every other
+    kind of action (as many of those transitions as the length allows; with the 14 classes,
+    40 segments cover all 28), then as many distinct class-to-class transitions as possible,
+    no class twice in a row, uses kept even.
+
+    A beam search over orders, scored by the transitions covered so far and by whether the
+    last class's kind still owes transitions; seeded, so the same arguments give the same order.
+    """
+    classes = list(classes)
+    if len(classes) < 2:
+        raise InvalidInputError("a timeline needs prompts of at least two action classes")
+    required = required_transitions(classes)
+    kinds = {c: kind_of(c) for c in classes}
+    rng = np.random.default_rng(seed)
+
+    def score(state) -> float:
+        order, covered, pairs, uses = state
+        owes = any((kinds[order[-1]], d) in required - covered for d in classes)
+        counts = np.array(list(uses.values()))
+        return 10.0 * len(covered) + 5.0 * owes + 0.2 * len(pairs) - 0.3 * float(counts.max() - counts.min())
+
+    states = []
+    for first in classes:
+        uses = {c: 0 for c in classes}
+        uses[first] = 1
+        states.append(([first], frozenset(), frozenset(), uses))
+    for _ in range(segments - 1):
+        grown = []
+        for order, covered, pairs, uses in states:
+            last = order[-1]
+            for c in classes:
+                if c == last:
+                    continue
+                step = (kinds[last], c)
+                more = uses.copy()
+                more[c] += 1
+                grown.append((order + [c], covered | {step} if step in required else covered, pairs | {(last, c)}, more))
+        noise = rng.random(len(grown)) * 1e-3
+        ranked = sorted(range(len(grown)), key=lambda i: -(score(grown[i]) + noise[i]))
+        states = [grown[i] for i in ranked[:beam]]
+    return max(states, key=lambda s: (len(s[1]), len(s[2]), -max(s[3].values())))[0]
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """One generated segment as the probe saw it."""
+
+    prompt: str
+    expected: str
+    predicted: str
+    seed: int
+    measurements: Measurements
+
+    @property
+    def correct(self) -> bool:
+        return self.predicted == self.expected
+
+    def to_dict(self) -> dict:
+        return {"prompt": self.prompt, "expected": self.expected, "predicted": self.predicted, "seed": self.seed,
+                "measurements": self.measurements.to_dict()}
+
+
+@dataclass(frozen=True)
+class AdherenceResult:
+    settings: AdherenceSettings
+    alone: list[Judgement] = field(default_factory=list)
+    timeline: list[Judgement] = field(default_factory=list)
+    takes_alone_cm: list[float] = field(default_factory=list)      # one per pair of seeds of a prompt
+    takes_timeline_cm: list[float] = field(default_factory=list)   # one per timeline segment
+    transitions_required: int = 0
+    transitions_covered: int = 0
+    info: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"settings": asdict(self.settings), "info": self.info,
+                "alone": [j.to_dict() for j in self.alone], "timeline": [j.to_dict() for j in self.timeline],
+                "alone_by_class": per_class(self.alone), "timeline_by_class": per_class(self.timeline),
+                "takes_alone_cm": self.takes_alone_cm, "takes_timeline_cm": self.takes_timeline_cm,
+                "transitions_required": self.transitions_required, "transitions_covered": self.transitions_covered}
+
+
+def per_class(judged: Sequence[Judgement]) -> dict[str, dict]:
+    """{class: {"correct", "total", "accuracy", "predicted": {label: count}}} in `CLASSES` order."""
+    table = {}
+    for label in CLASSES:
+        rows = [j for j in judged if j.expected == label]
+        if rows:
+            predicted: dict[str, int] = {}
+            for j in rows:
+                predicted[j.predicted] = predicted.get(j.predicted, 0) + 1
+            correct = sum(j.correct for j in rows)
+            table[label] = {"correct": correct, "total": len(rows), "accuracy": correct / len(rows),
+                            "predicted": dict(sorted(predicted.items(), key=lambda kv: -kv[1]))}
+    return table
+
+
+def overall(judged: Sequence[Judgement]) -> float:
+    return float(np.mean([j.correct for j in judged])) if judged else float("nan")
+
+
+def take_distance_cm(first: np.ndarray, second: np.ndarray) -> float:
+    """Mean joint distance (cm) of two motions (F, 22, 3), each frame's pelvis moved onto the same floor spot."""
+    frames = min(len(first), len(second))
+    a = np.asarray(first[:frames], dtype=np.float64).copy()
+    b = np.asarray(second[:frames], dtype=np.float64).copy()
+    for joints in (a, b):
+        joints[..., [0, 2]] -= joints[:, :1, [0, 2]]
+    return float(100.0 * np.linalg.norm(a - b, axis=-1).mean())
+
+
+def _finish(generator, request, previous, index):
+    from amd_core.generation.requests import SegmentResult
+
+    result = None
+    for item in generator.generate_segment(request, previous, index):
+        if isinstance(item, SegmentResult):
+            result = item
+    return result
+
+
+def _judge(prompt: str, expected: str, seed: int, joints: np.ndarray, thresholds: Thresholds) -> Judgement:
+    measured = measure(joints)
+    return Judgement(prompt, expected, classify(measured, thresholds), seed, measured)
+
+
+def evaluate_adherence(
+    generator,
+    prompts: Mapping[str, Sequence[str]],
+    settings: AdherenceSettings | None = None,
+    thresholds: Thresholds | None = None,
+    log: Callable[[str], None] | None = None,
+) -> AdherenceResult:
+    """Generate and judge the prompts alone and in one long timeline (see the module docstring)."""
+    from amd_core.features import features_to_joints
+    from amd_core.generation.requests import SegmentRequest
+    from amd_core.generation.stitching import stitch
+
+    settings = settings or AdherenceSettings()
+    thresholds = thresholds or THRESHOLDS
+    say = log or (lambda line: None)
+    alone, takes_alone, timeline, takes_timeline = [], [], [], []
+    if "alone" in settings.parts:
+        count = sum(len(v) for v in prompts.values())
+        done = 0
+        for label, texts in prompts.items():
+            for prompt in texts:
+                motions = []
+                for k in range(settings.seeds):
+                    seed = settings.seed + k
+                    result = _finish(generator, SegmentRequest(prompt, settings.frames, seed), None, 0)
+                    joints = features_to_joints(result.features)
+                    motions.append(joints)
+                    alone.append(_judge(prompt, label, seed, joints, thresholds))
+                takes_alone += [take_distance_cm(a, b) for a, b in combinations(motions, 2)]
+                done += 1
+                say(f"alone {done}/{count} [{label}] {prompt!r}: "
+                    + ", ".join(j.predicted for j in alone[-settings.seeds:]))
+    required = covered = 0
+    if "timeline" in settings.parts:
+        order = timeline_order(list(prompts), settings.timeline_segments, seed=settings.seed)
+        required = len(required_transitions(list(prompts)))
+        covered = len(covered_transitions(order) & required_transitions(list(prompts)))
+        next_prompt = {label: 0 for label in prompts}
+        results = []
+        for index, label in enumerate(order):
+            prompt = prompts[label][next_prompt[label] % len(prompts[label])]
+            next_prompt[label] += 1
+            seed = settings.seed + index
+            previous = results[-1] if results else None
+            results.append(_finish(generator, SegmentRequest(prompt, settings.frames, seed), previous, index))
+            if settings.timeline_takes:
+                other = _finish(generator, SegmentRequest(prompt, settings.frames, seed + 10_007), previous, index)
+                takes_timeline.append(take_distance_cm(features_to_joints(results[-1].features),
+                                                       features_to_joints(other.features)))
+        stitched = stitch(results)
+        for index, (label, result) in enumerate(zip(order, results)):
+            joints = stitched.joints[stitched.segment_of_frame == index]
+            timeline.append(_judge(result.prompt, label, result.seed, joints, thresholds))
+            say(f"timeline {index + 1}/{len(order)} [{label}] {result.prompt!r}: {timeline[-1].predicted}")
+    info = {"steps": getattr(generator, "steps", None), "guidance": getattr(generator, "guidance", None),
+            "sampler": getattr(generator, "sampler", None), "prompts": sum(len(v) for v in prompts.values()),
+            "thresholds": thresholds.to_dict()}
+    return AdherenceResult(settings, alone, timeline, takes_alone, takes_timeline, required, covered, info)
+
+
+# -- tables ---------------------------------------------------------------------------------------
+
+
+def _accuracy(correct: int, total: int) -> str:
+    return f"{correct}/{total} ({correct / total:.0%})" if total else "–"
+
+
+def _grouped(judged: Sequence[Judgement]) -> dict[str, tuple[int, int]]:
+    """Hand segments: side right (left/right/both), gesture right (wave/raise); travel: kind right."""
+    hands = [j for j in judged if side_of(j.expected)]
+    return {
+        "hand side (left / right / both)": (sum(side_of(j.predicted) == side_of(j.expected) for j in hands), len(hands)),
+        "wave vs raise": (sum(gesture_of(j.predicted) == gesture_of(j.expected) for j in hands), len(hands)),
+        "kind (travel / hand / bow)": (sum(kind_of(j.predicted) == kind_of(j.expected) for j in judged), len(judged)),
+    }
+
+
+def adherence_tables(result: AdherenceResult) -> str:
+    """Markdown: per class, alone and in the timeline; the grouped accuracies; the takes."""
+    alone, timeline = per_class(result.alone), per_class(result.timeline)
+    header = "| action class | alone | mostly judged (alone) | in the timeline | mostly judged (timeline) |"
+    lines = [header, "| --- | --- | --- | --- | --- |"]
+
+    def top(row):
+        if not row:
+            return "–"
+        return ", ".join(f"{label} {count}" for label, count in list(row["predicted"].items())[:3])
+
+    for label in CLASSES:
+        a, t = alone.get(label), timeline.get(label)
+        if a is None and t is None:
+            continue
+        lines.append(f"| {label} | {_accuracy(a['correct'], a['total']) if a else '–'} | {top(a)} | "
+                     f"{_accuracy(t['correct'], t['total']) if t else '–'} | {top(t)} |")
+    lines.append(f"| **all** | **{_accuracy(sum(j.correct for j in result.alone), len(result.alone))}** | | "
+                 f"**{_accuracy(sum(j.correct for j in result.timeline), len(result.timeline))}** | |")
+    ga, gt = _grouped(result.alone), _grouped(result.timeline)
+    lines += ["", "| grouped | alone | in the timeline |", "| --- | --- | --- |"]
+    for name in ga:
+        lines.append(f"| {name} | {_accuracy(*ga[name])} | {_accuracy(*gt[name])} |")
+    worst = [min((r["accuracy"] for r in table.values()), default=float("nan")) for table in (alone, timeline)]
+    lines += ["", "| summary | alone | in the timeline |", "| --- | --- | --- |",
+              f"| lowest class accuracy | {_pct(worst[0])} | {_pct(worst[1])} |",
+              f"| takes: mean distance of two seeds, same prompt and past (cm) | {_mean_cm(result.takes_alone_cm)} | "
+              f"{_mean_cm(result.takes_timeline_cm)} |"]
+    if result.timeline:
+        lines.append(f"| timeline: segments, (kind before -> class) transitions covered | | "
+                     f"{len(result.timeline)}, {result.transitions_covered}/{result.transitions_required} |")
+    return "\n".join(lines) + "\n"
+
+
+def _pct(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{value:.0%}"
+
+
+def _mean_cm(values: Sequence[float]) -> str:
+    if not values:
+        return "–"
+    values = np.asarray(values)
+    return f"{values.mean():.1f} (min {values.min():.1f}, max {values.max():.1f})"
