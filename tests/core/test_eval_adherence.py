@@ -1,0 +1,93 @@
+"""The adherence benchmark: its prompt set, its timeline, the takes measure, and a run with the shipped model."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from amd_core.data.captions import CONTENT_PHRASES, STYLE_PHRASES, candidate_captions
+from amd_core.data.mirror import mirror_caption
+from amd_core.evaluation.adherence import (
+    covered_transitions,
+    load_prompts,
+    required_transitions,
+    take_distance_cm,
+    timeline_order,
+)
+from amd_core.evaluation.probe import CLASSES, kind_of
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("bench_adherence", REPO / "benchmarks" / "bench_adherence.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_prompt_set_covers_every_class_with_several_prompts():
+    prompts = load_prompts()
+    assert set(prompts) == set(CLASSES)
+    everything = [p for texts in prompts.values() for p in texts]
+    assert len(everything) >= 40 and len(set(everything)) == len(everything)
+    assert min(len(texts) for texts in prompts.values()) >= 3
+
+
+def test_no_prompt_is_a_caption_the_dataset_builder_makes():
+    captions = set()
+    for content in CONTENT_PHRASES:
+        for style in STYLE_PHRASES:
+            for caption in candidate_captions(content, style):
+                captions.add(caption)
+                captions.add(mirror_caption(caption))   # the mirrored clips' captions
+    phrases = {p for texts in CONTENT_PHRASES.values() for p in texts}
+    for texts in load_prompts().values():
+        for prompt in texts:
+            assert prompt not in captions, prompt
+            # Nor a content phrasing behind some other subject ("the woman walks forward").
+            assert prompt.split(" ", 2)[-1] not in phrases and prompt.split(" ", 1)[-1] not in phrases, prompt
+
+
+def test_the_timeline_puts_every_class_after_every_other_kind():
+    classes = list(load_prompts())
+    order = timeline_order(classes, 40)
+    assert len(order) == 40 and set(order) == set(CLASSES)
+    assert all(a != b for a, b in zip(order, order[1:]))
+    required = required_transitions(classes)
+    assert len(required) == 28     # 14 classes, 3 kinds: each class after the 2 kinds not its own
+    assert covered_transitions(order) >= required
+    assert ("bow", "wave_left_hand") in required and ("hand", "wave_left_hand") not in required
+    assert timeline_order(classes, 40) == order    # seeded: the same every time
+    assert Counter(order)["bow"] >= 13             # bow must come before each of the 13 others
+
+
+def test_takes_distance_ignores_where_the_pelvis_is():
+    rng = np.random.default_rng(0)
+    motion = rng.normal(size=(30, 22, 3))
+    moved = motion + np.array([2.0, 0.0, -1.0])
+    assert take_distance_cm(motion, moved) == pytest.approx(0.0, abs=1e-9)
+    lifted = motion.copy()
+    lifted[:, 21, 1] += 0.22     # the right wrist 22 cm higher in every frame
+    assert take_distance_cm(motion, lifted) == pytest.approx(100 * 0.22 / 22)
+
+
+def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, one_torch_thread):
+    out = tmp_path / "adherence.json"
+    code = _bench().main(["--steps", "2", "--seeds", "2", "--segments", "6", "--quiet", "--json", str(out),
+                          "--option", "seam=inertialize"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "| action class | alone |" in text and "| wave_both_hands |" in text
+    assert "hand side (left / right / both)" in text and "wave vs raise" in text and "takes:" in text
+    saved = json.loads(out.read_text())
+    assert len(saved["alone"]) == 2 * sum(len(v) for v in load_prompts().values())
+    assert len(saved["timeline"]) == 6 and len(saved["takes_timeline_cm"]) == 6
+    assert saved["info"]["steps"] == 2
+    with pytest.raises(SystemExit, match="NAME=VALUE"):
+        _bench().generator_options(["no_such_option=1"])
