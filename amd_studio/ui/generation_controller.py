@@ -50,6 +50,10 @@ class GenerationController(QObject):
         self._cancelling = False
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
+        # For each segment the job generates: the segment before it and the take of that
+        # segment it is conditioned on (None: a take this job makes first), or None at the start.
+        self._past: dict[str, tuple[str, Take | None] | None] = {}
+        self._made: dict[str, Take] = {}
         self._any_finished = False
         # Gives the timeline's analysed song (or None) for segments that follow the music.
         self.song_source: Callable[[], Any] | None = None
@@ -135,10 +139,20 @@ class GenerationController(QObject):
         self._planned = [step.segment_id for step in plan.generated]
         self._status_before = {s.id: s.status for s in timeline.segments if s.id in self._planned}
         self._any_finished = False
+        self._past, self._made = {}, {}
+        before: tuple[str, Take | None] | None = None
+        for step in plan.steps:
+            if step.generates:
+                self._past[step.segment_id] = before
+                before = (step.segment_id, None)
+            else:
+                before = (step.segment_id, timeline[step.index].take)
         for segment_id in self._planned:
             timeline.set_status(timeline.index_of(segment_id), Status(SegmentState.QUEUED))
         worker = GenerationWorker(self.holder, plan)
-        worker.model_loading.connect(lambda: self.message.emit("Loading the model…"))
+        # A bound slot of this QObject (which lives on the GUI thread): the signal is queued,
+        # so the status bar is written on the GUI thread, never from the worker's.
+        worker.model_loading.connect(self._on_model_loading)
         worker.model_ready.connect(self.model_ready)
         worker.segment_started.connect(self._on_started)
         worker.progress.connect(self._on_progress)
@@ -176,6 +190,9 @@ class GenerationController(QObject):
         except AmdError:
             return None  # deleted while it was being generated
 
+    def _on_model_loading(self) -> None:
+        self.message.emit("Loading the model…")
+
     def _on_started(self, segment_id: str, frames: int) -> None:
         index = self._index(segment_id)
         if index is not None:
@@ -204,14 +221,30 @@ class GenerationController(QObject):
             classes = getattr(estimate, "class_frames", CLASS_FRAMES)
             distribution = list(zip(np.asarray(classes).tolist(), np.asarray(estimate.probabilities).tolist()))
             timeline.set_prediction(index, estimate.frames, distribution)
+        on_its_past = self._generated_on_its_past(index, segment_id)
+        requested = timeline[index].frames
+        inputs_kept = timeline[index].prompt == result.prompt and requested in (None, result.frames)
         take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
         regenerated = result.seed != timeline[index].seed
         verb = "Regenerate" if regenerated else "Generate"
         self.editor.add_take(index, take, f"{verb} segment {index + 1}")
-        if timeline[index].prompt != result.prompt:  # edited while it was being generated
+        self._made[segment_id] = take
+        if not (on_its_past and inputs_kept):
+            # edited while it was being generated, or the motion before it is no longer the
+            # one it continues: it is not what the timeline now asks for
             timeline.set_status(index, Status(SegmentState.STALE))
         self._planned = [s for s in self._planned if s != segment_id]
         self._any_finished = True
+
+    def _generated_on_its_past(self, index: int, segment_id: str) -> bool:
+        """Whether the segment before `index` is still the motion this segment was made on."""
+        past = self._past.get(segment_id)
+        if index == 0 or past is None:
+            return index == 0 and past is None
+        before_id, take = past
+        before = self.editor.timeline[index - 1]
+        expected = take if take is not None else self._made.get(before_id)
+        return before.id == before_id and expected is not None and before.take is expected
 
     def _on_failed(self, segment_id: str, reason: str) -> None:
         index = self._index(segment_id)
@@ -243,6 +276,7 @@ class GenerationController(QObject):
                 status = Status(SegmentState.EMPTY)
             timeline.set_status(index, status)
         self._planned, self._status_before = [], {}
+        self._past, self._made = {}, {}
         self.preview.emit(None, 0)
         self.message.emit("Generation cancelled" if cancelled else "Generation finished")
         self.busy_changed.emit(False)

@@ -1,0 +1,97 @@
+"""Edits made while a job runs: a finished segment is checked against the past it was made on."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from amd_core.timeline import SegmentState, Take, Timeline
+from amd_studio.ui.worker import GeneratorHolder
+
+GENERATION_TIMEOUT_MS = 120_000
+
+
+def take_of(rows: int, seed: int, step: float) -> Take:
+    """A plain motion: walking on the spot with a constant root step (enough to decode)."""
+    features = np.zeros((rows, 263), np.float32)
+    features[:, 2] = step
+    features[:, 3] = 0.9
+    return Take(features=features, seed=seed, prompt="a person walks forward")
+
+
+def first_with_two_takes() -> Timeline:
+    timeline = Timeline()
+    timeline.add("a person walks forward", frames=40)
+    timeline.add("then bows politely", frames=40)
+    timeline.add_take(0, take_of(40, 1, 0.02))
+    timeline.add_take(0, take_of(40, 2, 0.05))
+    return timeline
+
+
+def wait_generating(window, qtbot, index: int) -> None:
+    segment = lambda: window.editor.timeline[index]  # noqa: E731
+    qtbot.waitUntil(lambda: segment().status.state is SegmentState.GENERATING and segment().status.progress > 0,
+                    timeout=GENERATION_TIMEOUT_MS)
+
+
+@pytest.fixture
+def slow_sampling(loaded_model, monkeypatch):
+    monkeypatch.setattr(loaded_model.generator, "steps", 150)  # long enough to edit meanwhile
+
+
+@pytest.mark.parametrize("edit", ["select another take", "undo the take choice"])
+def test_a_segment_made_on_a_past_that_changed_meanwhile_is_stale(make_studio, qtbot, slow_sampling, edit):
+    window = make_studio(first_with_two_takes())
+    timeline = window.editor.timeline
+    if edit == "undo the take choice":
+        window.editor.select_take(0, 0)  # the job continues take 1 ...
+    window.generation.generate_from(1)
+    wait_generating(window, qtbot, 1)
+    if edit == "select another take":
+        window.editor.select_take(0, 0)  # ... of a segment whose take changes under it
+    else:
+        window.undo_stack.undo()  # ... or whose take choice is undone
+    assert timeline[1].status.state is SegmentState.GENERATING  # still running
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    assert not window.errors, window.errors
+    assert timeline[1].takes, "the finished motion is kept as a take"
+    assert timeline[1].status.state is SegmentState.STALE
+
+
+def test_a_past_changed_and_changed_back_meanwhile_leaves_the_segment_done(make_studio, qtbot, slow_sampling):
+    window = make_studio(first_with_two_takes())
+    timeline = window.editor.timeline
+    window.generation.generate_from(1)
+    wait_generating(window, qtbot, 1)
+    window.editor.select_take(0, 0)
+    window.editor.select_take(0, 1)  # the take it is being made on again
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    assert timeline[1].status.state is SegmentState.DONE
+
+
+def test_a_duration_changed_while_generating_leaves_the_segment_stale(make_studio, qtbot, slow_sampling):
+    window = make_studio(first_with_two_takes())
+    timeline = window.editor.timeline
+    window.generation.generate_from(1)
+    wait_generating(window, qtbot, 1)
+    window.editor.set_frames(1, 60)
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    assert timeline[1].status.state is SegmentState.STALE
+
+
+def test_model_loading_is_reported_from_the_gui_thread(make_studio, qtbot, loaded_model):
+    from PySide6.QtCore import Qt
+
+    window = make_studio(first_with_two_takes(), holder=GeneratorHolder(lambda: loaded_model))
+    seen = []
+    # A direct connection runs where emit() is called: the controller must only emit (and so
+    # only touch the status bar) on the GUI thread, whatever thread the worker's signal came from.
+    window.generation.message.connect(
+        lambda text: seen.append((text, threading.current_thread() is threading.main_thread())),
+        Qt.ConnectionType.DirectConnection)
+    window.generation.generate_from(1)
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    assert ("Loading the model…", True) in seen
+    assert all(on_gui_thread for _, on_gui_thread in seen), seen
