@@ -59,7 +59,9 @@ class FileActions:
         self.autosave_folder = Path(autosave_folder)
         self.path: Path | None = Path(project_path) if project_path else None
         self.session = uuid.uuid4().hex[:8]
-        self._autosaved_index = window.undo_stack.index()
+        # Set by every edit (merged ones and edits after an undo included), cleared by autosave.
+        self._changed_since_autosave = False
+        window.undo_stack.indexChanged.connect(self._note_change)
         self._autosave_file: Path | None = None
         self._timer = QTimer(window)
         self._timer.setInterval(AUTOSAVE_MS)
@@ -187,7 +189,7 @@ class FileActions:
     def autosave(self, force: bool = False) -> Path | None:
         """Write the autosave if anything changed since the last one (timer, or on demand)."""
         stack = self.window.undo_stack
-        if stack.isClean() or (stack.index() == self._autosaved_index and not force):
+        if stack.isClean() or not (self._changed_since_autosave or force):
             return None
         try:
             self._autosave_file = write_autosave(self.autosave_folder, self.window.editor.timeline,
@@ -195,14 +197,17 @@ class FileActions:
         except (AmdError, OSError) as error:
             self.window.statusBar().showMessage(f"Autosave failed: {error}", 8000)
             return None
-        self._autosaved_index = stack.index()
+        self._changed_since_autosave = False
         return self._autosave_file
+
+    def _note_change(self, _index: int = 0) -> None:
+        self._changed_since_autosave = True
 
     def _forget_autosave(self) -> None:
         if self._autosave_file is not None:
             discard_autosave(self._autosave_file)
             self._autosave_file = None
-        self._autosaved_index = self.window.undo_stack.index()
+        self._changed_since_autosave = False
 
     def close_cleanly(self) -> None:
         """The window closes normally: its autosave is not needed for recovery."""
