@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from amd_core.bvh import BvhMotion, read_bvh, write_bvh
+from amd_core.bvh import BvhMotion, read_bvh
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.features import FEATURE_DIM, features_to_joints, joints_to_features
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS
@@ -112,6 +112,9 @@ def _resampled_positions(motion: BvhMotion, fps: float) -> tuple[np.ndarray, np.
     return positions, positions[:, parents] + qrot(world[:, parents], offsets)
 
 
+OUTPUTS = (".npy", ".bvh", ".glb", ".fbx")
+
+
 def convert(
     source: str | Path,
     output: str | Path,
@@ -121,24 +124,31 @@ def convert(
     to: Target | None = None,
     sample: int = 0,
     stats: str | Path | None = None,
+    rig: str = "smpl",
+    foot_lock: bool = False,
 ) -> Conversion:
-    """Convert `.npy` -> `.bvh`, `.bvh` -> `.npy`, or `.npy` -> `.npy` (features <-> joints).
+    """Convert a `.npy` or `.bvh` motion to `.npy`, `.bvh`, `.glb` or `.fbx`.
 
     `units` is the BVH file's: written (cm for "auto") or read ("auto" guesses). `to` picks
     what a `.npy` output holds (joints by default). `.npy` outputs are at HumanML3D's 20 fps.
+    `rig` is the skeleton profile a .bvh, .glb or .fbx output is retargeted onto (a BVH of
+    one rig converts to another this way); `foot_lock` pins the feet on contact.
     """
+    from amd_core.export import export_motion
+
     source, output = Path(source), Path(output)
     suffixes = (source.suffix.lower(), output.suffix.lower())
-    if suffixes[0] not in (".npy", ".bvh") or suffixes[1] not in (".npy", ".bvh"):
-        raise InvalidInputError(f"convert reads and writes .npy and .bvh files, got {source.name} -> {output.name}")
-    if suffixes == (".bvh", ".bvh"):
-        raise InvalidInputError("both files are BVH; convert one of them to or from a HumanML3D .npy")
+    if suffixes[0] not in (".npy", ".bvh") or suffixes[1] not in OUTPUTS:
+        raise InvalidInputError(
+            f"convert reads .npy and .bvh files and writes {', '.join(OUTPUTS)}, got {source.name} -> {output.name}")
     if not source.exists():
         raise FileFormatError(source, "no such file; check the path")
-    if suffixes[1] == ".bvh" and to is not None:
-        raise InvalidInputError("--to chooses what a .npy output holds; a .bvh output always holds rotations")
+    if suffixes[1] != ".npy" and to is not None:
+        raise InvalidInputError(f"--to chooses what a .npy output holds; a {suffixes[1]} output always holds rotations")
     if suffixes[1] == ".npy" and fps not in (None, HUMANML3D_FPS):
         raise InvalidInputError(f".npy outputs are at HumanML3D's 20 fps; --fps {fps:g} applies to BVH outputs")
+    if suffixes[1] == ".npy" and rig != "smpl":
+        raise InvalidInputError(f".npy outputs hold SMPL-22 joints; --rig {rig} applies to .bvh, .glb and .fbx outputs")
 
     if suffixes[0] == ".npy":
         joints, kind = load_npy_motion(source, sample=sample, stats=stats)
@@ -151,13 +161,18 @@ def convert(
         source_fps = HUMANML3D_FPS if suffixes[1] == ".npy" else motion.fps
     frames_in = len(joints)
 
-    if suffixes[1] == ".bvh":
+    if suffixes[1] != ".npy":
         fps_out = HUMANML3D_FPS if fps is None else fps
-        write_bvh(output, joints, fps=fps_out, units="cm" if units == "auto" else units,
-                  euler_order=euler_order, source_fps=source_fps)
-        frames_out = read_frame_count(output)
+        result = export_motion(output, joints, source_fps=source_fps, rig=rig, fps=fps_out,
+                               units="cm" if units == "auto" else units, euler_order=euler_order,
+                               foot_lock=foot_lock)
+        frames_out = read_frame_count(output) if suffixes[1] == ".bvh" else result.frames
     else:
         fps_out = HUMANML3D_FPS
+        if foot_lock:
+            from amd_core.export import rigid_motion_from_joints
+
+            joints = rigid_motion_from_joints(joints, HUMANML3D_FPS, foot_lock=True).joints()
         result = joints_to_features(joints) if (to or "joints") == "features" else joints
         np.save(output, result.astype(np.float32))
         frames_out = len(result)

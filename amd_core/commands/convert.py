@@ -3,6 +3,8 @@
     amd convert results/sample00.npy take.bvh --fps 30
     amd convert take.bvh take_joints.npy
     amd convert clip.bvh clip_features.npy --to features
+    amd convert take.bvh take_mixamo.bvh --rig mixamo
+    amd convert cmu_walk.bvh walk.glb --rig unreal
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from amd_core.bvh.writer import EULER_ORDERS
+from amd_core.skeleton_profiles.profiles import RIGS
 
 DESCRIPTION = """\
 Convert between HumanML3D-format .npy motions and BVH files.
@@ -21,9 +24,13 @@ and MDM's results.npy works too (pick a sample with --sample). Features must be
 DENORMALISED (the new_joint_vecs values, not the model's normalised output); pass
 --stats DIR with the dataset's Mean.npy and Std.npy to denormalise them here.
 
-.bvh outputs: SMPL-22 hierarchy on HumanML3D's target skeleton, Y up, rotations solved
-from the joint positions. .bvh inputs: files with SMPL-22 joint names (as this command
-writes) or Bandai-Namco clips; they become 20 fps joints or features (--to features).
+.bvh, .glb and .fbx outputs: the motion as rotations on fixed bones, retargeted onto the
+skeleton of --rig (smpl: HumanML3D's target skeleton; mixamo, unreal, rokoko, cmu, bandai:
+that rig's joint names, hierarchy and rest pose, T-pose for Mixamo), Y up. .glb is glTF 2.0
+(an animated skin, metres); .fbx goes through Blender's exporter and needs Blender.
+.bvh inputs: any humanoid skeleton whose joints map onto SMPL-22 by name and hierarchy
+(SMPL-22, Bandai-Namco, CMU, Mixamo, Rokoko, Unreal mannequin, ...); they become 20 fps
+joints or features (--to features), or another rig's BVH.
 """
 
 
@@ -35,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("input", type=Path, metavar="IN", help="a .npy motion or a .bvh file")
-    parser.add_argument("output", type=Path, metavar="OUT", help="the .bvh or .npy to write")
+    parser.add_argument("output", type=Path, metavar="OUT", help="the .npy, .bvh, .glb or .fbx to write")
     parser.add_argument("--fps", type=int, choices=(20, 30, 60), default=None,
                         help="BVH output frame rate, resampled with slerp (default 20)")
     parser.add_argument("--units", choices=("cm", "m", "mm"), default=None,
@@ -48,6 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sample", type=int, default=0, help="which sample of an MDM results.npy (default 0)")
     parser.add_argument("--stats", type=Path, default=None, metavar="DIR",
                         help="folder with Mean.npy and Std.npy: denormalise normalised feature inputs")
+    parser.add_argument("--rig", choices=RIGS, default="smpl",
+                        help="skeleton profile of a .bvh/.glb/.fbx output (default smpl)")
+    parser.add_argument("--foot-lock", action="store_true", help="pin the feet while they touch the floor")
     parser.set_defaults(func=run)
 
 
@@ -63,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
         to=args.to,
         sample=args.sample,
         stats=args.stats,
+        rig=args.rig,
+        foot_lock=args.foot_lock,
     )
     print(
         f"{args.input} ({result.source_kind}, {result.frames_in} frames) -> "

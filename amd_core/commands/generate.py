@@ -9,7 +9,9 @@ With --music the song's excerpt is cut into segments of about 6 s, each conditio
 music under it (and on the prompts, when given: one for all or one per segment).
 
 Outputs by suffix:
-  .bvh      SMPL-22 BVH (amd_core.bvh.write_bvh), centimetres, 20 fps unless --fps
+  .bvh      BVH of the --rig skeleton (default SMPL-22), centimetres unless --units, 20 fps unless --fps
+  .glb      glTF 2.0: the --rig skeleton as an animated skin (metres), 20 fps unless --fps
+  .fbx      the .glb converted by Blender's FBX exporter (needs Blender installed)
   .npy      the stitched joints (N, 22, 3) in metres, Y up, 20 fps (as MDM and T2M-GPT
             write them; `amd convert` reads it), plus the 263-d features (N, 263),
             denormalised, in FILE_features.npy beside it
@@ -24,8 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from amd_core.errors import InvalidInputError
+from amd_core.skeleton_profiles.profiles import RIGS
 
-OUTPUT_SUFFIXES = (".bvh", ".npy", ".amdproj")
+OUTPUT_SUFFIXES = (".bvh", ".glb", ".fbx", ".npy", ".amdproj")
 MUSIC_ONLY_PROMPT = "a person dances to the music"
 
 
@@ -40,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Generate one continuous motion from prompts, segment by segment, with the AMD model.",
     )
     parser.add_argument("prompts", nargs="*", help="one prompt per segment, in order (optional with --music)")
-    parser.add_argument("--out", required=True, type=Path, help="output file: .bvh, .npy or .amdproj")
+    parser.add_argument("--out", required=True, type=Path, help="output file: .bvh, .glb, .fbx, .npy or .amdproj")
     parser.add_argument("--frames", nargs="+", default=["auto"], metavar="N|auto",
                         help="frames per segment (40..196 at 20 fps) or 'auto'; one value for all or one per prompt")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first segment; segment i uses seed+i")
@@ -63,6 +66,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "(about twice as fast, motion within a few percent), else fp32")
     parser.add_argument("--fps", type=int, default=20, help="BVH frame rate (20, 30 or 60)")
     parser.add_argument("--units", choices=("cm", "m", "mm"), default="cm", help="BVH units (default cm)")
+    parser.add_argument("--rig", choices=RIGS, default="smpl",
+                        help="skeleton profile of a .bvh/.glb/.fbx output (default smpl; mixamo, unreal, rokoko, ...)")
+    parser.add_argument("--foot-lock", action="store_true", help="pin the feet while they touch the floor")
     parser.add_argument("--music", type=Path, default=None, metavar="SONG",
                         help="dance to this song (WAV, FLAC, OGG or MP3) with a music model such as --model dance")
     parser.add_argument("--start", type=float, default=0.0, help="with --music: where the excerpt starts, seconds")
@@ -91,10 +97,11 @@ def parse_frames(values: list[str], count: int) -> list[int | None]:
 
 def _write(path: Path, results, stitched, checkpoint, args) -> None:
     suffix = path.suffix.lower()
-    if suffix == ".bvh":
-        from amd_core.bvh.writer import write_bvh
+    if suffix in (".bvh", ".glb", ".fbx"):
+        from amd_core.export import export_motion
 
-        write_bvh(path, stitched.joints, fps=args.fps, units=args.units)
+        export_motion(path, stitched.joints, rig=getattr(args, "rig", "smpl"), fps=args.fps, units=args.units,
+                      foot_lock=getattr(args, "foot_lock", False), features=stitched.features)
     elif suffix == ".npy":
         np.save(path, stitched.joints.astype(np.float32))
         np.save(path.with_name(path.stem + "_features.npy"), stitched.features.astype(np.float32))
@@ -143,6 +150,13 @@ def run(args: argparse.Namespace) -> int:
             f"--out {args.out}: the file must end in {', '.join(OUTPUT_SUFFIXES)} to say what to write")
     if not args.out.parent.is_dir():
         raise InvalidInputError(f"--out {args.out}: the folder {args.out.parent} does not exist")
+    if args.rig != "smpl" and args.out.suffix.lower() in (".npy", ".amdproj"):
+        raise InvalidInputError(f"--rig {args.rig} applies to .bvh, .glb and .fbx outputs; "
+                                f"{args.out.suffix} files hold SMPL-22 motion")
+    if args.out.suffix.lower() == ".fbx":
+        from amd_core.export.fbx import require_blender
+
+        require_blender()  # before minutes of generation, not after
     dance = None
     if args.music is not None:
         from amd_core.generation.dance import dance_requests

@@ -14,7 +14,10 @@ the rest, so a rig's own spelling of the middle joints does not matter:
   and spine2 are the points 40% and 83% of the way up the chain between them (SMPL's
   proportions), taken at a joint of the chain when one lies within 15% of the spine's length,
   else on the bone there; the neck is the first joint from spine3 towards the head (the highest
-  joint named head), or 68% of the way from spine3 to the head when there is none.
+  joint named head) that is not at spine3's place, or 68% of the way from spine3 to the head
+  when there is none;
+* **joints on top of each other**: a collar at spine3's place (CMU's LeftShoulder has a zero
+  offset) is put 51% of the way to the shoulder, as SMPL's collar sits between the two.
 
 Rigs that the rules cannot read have an explicit table in their profile (Bandai-Namco's). A
 skeleton that lacks any of the 22 is refused with the names of the SMPL joints not found and
@@ -36,6 +39,7 @@ _LENGTH = dict(zip(JOINT_NAMES[1:], TARGET_BONE_LENGTHS))
 SPINE1_AT = _LENGTH["spine1"] / (_LENGTH["spine1"] + _LENGTH["spine2"] + _LENGTH["spine3"])
 SPINE2_AT = (_LENGTH["spine1"] + _LENGTH["spine2"]) / (_LENGTH["spine1"] + _LENGTH["spine2"] + _LENGTH["spine3"])
 NECK_AT = _LENGTH["neck"] / (_LENGTH["neck"] + _LENGTH["head"])
+COLLAR_AT = _LENGTH["l_collar"] / (_LENGTH["l_collar"] + _LENGTH["l_shoulder"])
 SNAP = 0.15
 
 _LOOKED_FOR = {
@@ -207,6 +211,10 @@ class _Matcher:
                 return joint
         return None
 
+    def _same_place(self, a: int, b: int) -> bool:
+        size = float(np.ptp(self.rest, axis=0).max()) if len(self.rest) else 0.0
+        return float(np.linalg.norm(self.rest[a] - self.rest[b])) <= 1e-6 * max(size, 1e-9)
+
     def _toe(self, ankle: int | None) -> Pick | None:
         if ankle is None:
             return None
@@ -271,8 +279,13 @@ class _Matcher:
             if heads:
                 head = min(heads, key=lambda j: (self.depth[j], j))
                 picks["head"] = [(head, 1.0)]
-                between = [j for j in self.ancestors(head) if spine3 in self.ancestors(j)]
+                between = [j for j in self.ancestors(head) if spine3 in self.ancestors(j)
+                           and not self._same_place(j, spine3)]
                 picks["neck"] = ([(between[-1], 1.0)] if between
                                  else [(spine3, round(1.0 - NECK_AT, 6)), (head, round(NECK_AT, 6))])
+            for prefix in ("l_", "r_"):
+                collar, shoulder = limb[prefix + "collar"], limb[prefix + "shoulder"]
+                if collar is not None and shoulder is not None and self._same_place(collar, spine3):
+                    picks[prefix + "collar"] = [(collar, round(1.0 - COLLAR_AT, 6)), (shoulder, round(COLLAR_AT, 6))]
         missing = [name for name in JOINT_NAMES if picks.get(name) is None]
         return {k: v for k, v in picks.items() if v is not None}, missing

@@ -135,7 +135,7 @@ def test_bandai_kick_resampled_with_rigid_bones(tmp_path, shared_data):
         (lambda d: np.save(d / "bad.npy", np.zeros((10, 21, 3))), ["bad.npy", "x.bvh"], "shape \\(10, 21, 3\\)"),
         (lambda d: np.save(d / "bad.npy", np.zeros((10, 250))), ["bad.npy", "x.bvh"], "263-d features"),
         (lambda d: (d / "bad.npy").write_text("not numpy"), ["bad.npy", "x.bvh"], "not a NumPy .npy file"),
-        (lambda d: np.save(d / "a.npy", np.zeros((10, 263))), ["a.npy", "x.txt"], "reads and writes .npy and .bvh"),
+        (lambda d: np.save(d / "a.npy", np.zeros((10, 263))), ["a.npy", "x.txt"], "reads .npy and .bvh files and writes"),
         (lambda d: None, ["absent.npy", "x.bvh"], "no such file"),
         (lambda d: np.save(d / "a.npy", np.zeros((10, 22, 3))), ["a.npy", "b.npy", "--fps", "30"], "20 fps"),
         (lambda d: np.save(d / "a.npy", np.full((10, 22, 3), np.nan)), ["a.npy", "x.bvh"], "NaN"),

@@ -216,6 +216,13 @@ def test_amd_generate_writes_readable_files(checkpoint, tmp_path: Path):
     motion = read_bvh(tmp_path / "take.bvh")
     assert motion.positions.shape[0] == 92
 
+    assert main(base + ["--out", str(tmp_path / "take.glb"), "--rig", "mixamo", "--fps", "30"]) == 0
+    import pygltflib
+
+    glb = pygltflib.GLTF2().load(tmp_path / "take.glb")
+    assert glb.nodes[glb.skins[0].joints[0]].name == "mixamorig:Hips"
+    assert glb.accessors[glb.animations[0].samplers[0].input].count == 137  # 92 frames (4.55 s) at 20 fps -> 30 fps
+
     assert main(base + ["--out", str(tmp_path / "take.amdproj")]) == 0
     timeline = load_project(tmp_path / "take.amdproj")
     assert [s.prompt for s in timeline.segments] == ["a person walks forward", "a person waves"]
