@@ -30,6 +30,7 @@ from amd_core.timeline import (
     Status,
     Take,
     Timeline,
+    mark_stale_after,
 )
 
 FORMAT_NAME = "amdproj"
@@ -121,6 +122,8 @@ class _Reader:
 
     def __init__(self, path: Path):
         self.path = path
+        # What was wrong but could be left out (a take with NaN), for the user to read.
+        self.notes: list[str] = []
 
     def fail(self, problem: str) -> FileFormatError:
         return FileFormatError(self.path, problem)
@@ -164,8 +167,6 @@ class _Reader:
                 raise self.fail(f"{where}.data should be a list of rows of numbers") from None
             if array.shape != tuple(shape):
                 raise self.fail(f"{where}.data has shape {array.shape}, the file says {shape}")
-        if not np.isfinite(array).all():
-            raise self.fail(f"{where} contains NaN or infinite numbers")
         return array
 
 
@@ -175,19 +176,24 @@ def _kind_name(kinds: tuple) -> str:
     return " or ".join(names.get(kind, kind.__name__) for kind in kinds)
 
 
-def _segment_from_json(reader: _Reader, raw: Any, where: str) -> Segment:
+def _segment_from_json(reader: _Reader, raw: Any, where: str, number: int) -> tuple[Segment, bool]:
+    """The segment, and whether its active take was left out (it held NaN)."""
     get = reader.get
     takes = []
-    for number, raw_take in enumerate(get(raw, "takes", list, where, default=[])):
-        take_where = f"{where}.takes[{number}]"
-        takes.append(
-            Take(
-                features=reader.features(get(raw_take, "features", dict, take_where), f"{take_where}.features"),
-                seed=get(raw_take, "seed", int, take_where),
-                prompt=get(raw_take, "prompt", str, take_where),
-                created=float(get(raw_take, "created", (int, float), take_where)),
-            )
-        )
+    kept: dict[int, int] = {}  # take number in the file -> position among the kept takes
+    raw_takes = get(raw, "takes", list, where, default=[])
+    for take_number, raw_take in enumerate(raw_takes):
+        take_where = f"{where}.takes[{take_number}]"
+        features = reader.features(get(raw_take, "features", dict, take_where), f"{take_where}.features")
+        seed = get(raw_take, "seed", int, take_where)
+        prompt = get(raw_take, "prompt", str, take_where)
+        created = float(get(raw_take, "created", (int, float), take_where))
+        if not np.isfinite(features).all():
+            reader.notes.append(
+                f"segment {number + 1}, take {take_number + 1} held NaN or infinite numbers and was left out")
+            continue
+        kept[take_number] = len(takes)
+        takes.append(Take(features=features, seed=seed, prompt=prompt, created=created))
     status_raw = get(raw, "status", dict, where, default={"state": "empty"})
     state_name = get(status_raw, "state", str, f"{where}.status")
     try:
@@ -200,8 +206,16 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str) -> Segment:
         pairs = tuple((int(f), float(p)) for f, p in distribution)
     except (TypeError, ValueError):
         raise reader.fail(f"{where}.predicted_distribution should be a list of [frames, probability]") from None
+    active = get(raw, "active_take", (int, type(None)), where, default=None)
+    dropped = active is not None and active not in kept and 0 <= active < len(raw_takes)
+    if active is not None and active in kept:
+        active = kept[active]
+    elif dropped:
+        # the motion shown is gone: show the newest take left (its successors lost their past)
+        active = len(takes) - 1 if takes else None
+        state = SegmentState.STALE if takes else SegmentState.EMPTY
     try:
-        return Segment(
+        segment = Segment(
             id=get(raw, "id", str, where),
             prompt=get(raw, "prompt", str, where),
             frames=get(raw, "frames", (int, type(None)), where, default=None),
@@ -209,17 +223,19 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str) -> Segment:
             locked=get(raw, "locked", bool, where, default=False),
             predicted_frames=get(raw, "predicted_frames", (int, type(None)), where, default=None),
             predicted_distribution=pairs,
-            status=Status(state, reason=get(status_raw, "reason", str, f"{where}.status", default="")),
+            status=Status(state, reason="" if dropped else get(status_raw, "reason", str, f"{where}.status", default="")),
             takes=tuple(takes),
-            active_take=get(raw, "active_take", (int, type(None)), where, default=None),
+            active_take=active,
             source=get(raw, "source", (str, type(None)), where, default=None),
             follow_music=get(raw, "follow_music", bool, where, default=False),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None
+    return segment, dropped
 
 
-def timeline_from_json(document: Any, path: Path) -> Timeline:
+def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None) -> Timeline:
+    """The document in `document`; what had to be left out is appended to `notes`."""
     reader = _Reader(path)
     if not isinstance(document, dict) or document.get("format") != FORMAT_NAME:
         raise reader.fail(f"this is not an AMD Studio project (no \"format\": \"{FORMAT_NAME}\" field)")
@@ -239,14 +255,23 @@ def timeline_from_json(document: Any, path: Path) -> Timeline:
         model_hash=reader.get(checkpoint, "hash", str, "checkpoint", default=""),
         audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
     )
-    segments = [
-        _segment_from_json(reader, raw, f"segments[{number}]")
-        for number, raw in enumerate(reader.get(document, "segments", list, "the project"))
-    ]
+    segments: list[Segment] = []
+    changed: list[int] = []
+    for number, raw in enumerate(reader.get(document, "segments", list, "the project")):
+        segment, dropped = _segment_from_json(reader, raw, f"segments[{number}]", number)
+        segments.append(segment)
+        if dropped:
+            changed.append(number)
+    result = tuple(segments)
+    for number in changed:
+        result = mark_stale_after(result, number)
     try:
-        return Timeline(segments, settings)
+        timeline = Timeline(result, settings)
     except InvalidInputError as error:
         raise reader.fail(str(error)) from None
+    if notes is not None:
+        notes.extend(reader.notes)
+    return timeline
 
 
 def read_project_json(path: str | Path) -> dict[str, Any]:
@@ -265,9 +290,10 @@ def read_project_json(path: str | Path) -> dict[str, Any]:
         raise FileFormatError(path, f"damaged JSON: {error.msg} (column {error.colno})", line=error.lineno) from None
 
 
-def load_project(path: str | Path) -> Timeline:
+def load_project(path: str | Path, notes: list[str] | None = None) -> Timeline:
+    """The project at `path`; what had to be left out of it (a take holding NaN) goes to `notes`."""
     path = Path(path)
-    return timeline_from_json(read_project_json(path), path)
+    return timeline_from_json(read_project_json(path), path, notes)
 
 
 # ----- autosave and recovery

@@ -69,6 +69,13 @@ class Take:
                 f"a take needs features of shape (F, {FEATURE_DIM}), got {features.shape}; "
                 "pass the generator's SegmentResult.features"
             )
+        if not np.isfinite(features).all():
+            # A motion with NaN cannot be shown, continued from or saved (a project holding one
+            # would not open again): refuse it where it is made.
+            raise InvalidInputError(
+                f"a take's motion contains NaN or infinite numbers ({int((~np.isfinite(features)).sum())} of "
+                f"{features.size}); it cannot be kept"
+            )
         features.setflags(write=False)  # shared between undo snapshots: must never change
         object.__setattr__(self, "features", features)
 

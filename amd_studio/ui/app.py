@@ -74,48 +74,73 @@ def resolve_model(name: str) -> tuple[str, str | None]:
     return str(folder), "No trained default model is installed: using untrained weights of the real architecture."
 
 
-def initial_timeline(path: Path | None) -> tuple[Timeline, Path | None]:
+def initial_timeline(path: Path | None, notes: list[str] | None = None) -> tuple[Timeline, Path | None]:
+    """The project to start with; what had to be left out of it is appended to `notes`."""
     if path is not None:
-        return load_project(path), path
+        return load_project(path, notes), path
     if EXAMPLE_PROJECT.exists():
         # The example is opened as a new, untitled project so it is never overwritten.
-        return load_project(EXAMPLE_PROJECT), None
+        return load_project(EXAMPLE_PROJECT, notes), None
     return Timeline(), None
+
+
+def start(args: argparse.Namespace):
+    """The main window for `args`, shown (the QApplication must exist); None when no model loads.
+
+    A project that cannot be opened is reported and an empty, untitled project opens instead,
+    so the studio is still there to open another one.
+    """
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QMessageBox
+
+    from amd_core.errors import AmdError
+    from amd_studio.ui import dialogs
+    from amd_studio.ui.main_window import MainWindow
+    from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
+
+    try:
+        model, note = resolve_model(args.model)
+    except AmdError as error:
+        QMessageBox.critical(None, "AMD Studio", str(error))
+        return None
+    notes: list[str] = []
+    problem = None
+    try:
+        timeline, path = initial_timeline(args.project, notes)
+    except AmdError as error:
+        problem, timeline, path = error, Timeline(), None
+    if note:
+        print(f"warning: {note}", file=sys.stderr)
+    window = MainWindow(timeline, GeneratorHolder(checkpoint_loader(model, args.steps)), QSettings(),
+                        args.autosave_dir or default_autosave_folder(), model_name=Path(model).name,
+                        project_path=path, model_note=note)
+    if path is not None:
+        window.files.add_recent(path)
+    window.show()
+    if problem is not None:
+        dialogs.show_error(window, "Open project", problem)
+    else:
+        window.files.report_left_out("Open project", args.project or EXAMPLE_PROJECT, notes)
+    offer_recovery(window)
+    return window
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     preload_model_libraries()
     leave_a_core_for_the_interface()
-    from PySide6.QtCore import QSettings
     from PySide6.QtGui import QSurfaceFormat
-    from PySide6.QtWidgets import QApplication, QMessageBox
+    from PySide6.QtWidgets import QApplication
 
-    from amd_core.errors import AmdError
-    from amd_studio.ui.main_window import MainWindow
     from amd_studio.ui.viewport import gl_format
-    from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
 
     QSurfaceFormat.setDefaultFormat(gl_format())
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setOrganizationName("AMD Studio")
     app.setApplicationName("AMD Studio")
-    try:
-        model, note = resolve_model(args.model)
-        timeline, path = initial_timeline(args.project)
-    except AmdError as error:
-        QMessageBox.critical(None, "AMD Studio", str(error))
+    window = start(args)
+    if window is None:
         return 2
-    settings = QSettings()
-    window = MainWindow(timeline, GeneratorHolder(checkpoint_loader(model, args.steps)), settings,
-                        args.autosave_dir or default_autosave_folder(), model_name=Path(model).name,
-                        project_path=path)
-    if path is not None:
-        window.files.add_recent(path)
-    window.show()
-    if note:
-        window.statusBar().showMessage(note, 15000)
-    offer_recovery(window)
     sys.excepthook = unexpected_error_handler(window, sys.excepthook)
     return app.exec()
 

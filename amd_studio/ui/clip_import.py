@@ -32,7 +32,11 @@ def clip_features(path: str | Path) -> np.ndarray:
         raise FileFormatError(
             path, f"the clip lasts {len(joints)} frames at {FPS} fps; at least {MIN_CLIP_FRAMES + 1} are needed"
         )
-    return joints_to_features(joints).astype(np.float32)
+    features = joints_to_features(joints).astype(np.float32)
+    if not np.isfinite(features).all():
+        raise FileFormatError(path, "its motion converts to NaN or infinite numbers (a bone of the clip may "
+                                    "point exactly against its rest direction); it cannot be imported")
+    return features
 
 
 def imported_segment(path: str | Path, seed: int = 0) -> Segment:

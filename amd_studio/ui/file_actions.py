@@ -105,24 +105,33 @@ class FileActions:
         """Open a project; a damaged one is reported and the current document stays."""
         if not confirmed and not self.confirm_discard():
             return False
+        notes: list[str] = []
         try:
-            timeline = load_project(path)
+            timeline = load_project(path, notes)
         except AmdError as error:
             self.window.report_error("Open project", error)
             return False
         self._set_document(timeline, Path(path))
         self.add_recent(Path(path))
+        self.report_left_out("Open project", Path(path), notes)
         return True
 
     def open_recovered(self, autosave: Path, original: Path | None) -> bool:
+        notes: list[str] = []
         try:
-            timeline = load_project(autosave)
+            timeline = load_project(autosave, notes)
         except AmdError as error:
             self.window.report_error("Recover project", error)
             return False
         self._set_document(timeline, original, clean=False)
         discard_autosave(autosave)
+        self.report_left_out("Recover project", autosave, notes)
         return True
+
+    def report_left_out(self, title: str, path: Path, notes: list[str]) -> None:
+        if notes:
+            self.window.report_error(title, f"{path.name} was opened without what could not be used:\n"
+                                            + "\n".join(notes))
 
     def save(self) -> bool:
         if self.path is None:

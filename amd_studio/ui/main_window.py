@@ -46,12 +46,16 @@ class MainWindow(QMainWindow):
         autosave_folder: Path,
         model_name: str = "default",
         project_path: Path | None = None,
+        model_note: str | None = None,
     ):
         super().__init__()
         self.setObjectName("AmdStudio")
         self.resize(1400, 880)
         self.settings = settings
         self.model_name = model_name
+        # Said for as long as it holds (the untrained stand-in for a missing default model).
+        self.model_note = model_note
+        self.loaded_model: LoadedModel | None = None
         self.undo_stack = QUndoStack(self)
         self.editor = TimelineEditor(timeline, self.undo_stack)
         self.selection = Selection(timeline, self)
@@ -79,6 +83,9 @@ class MainWindow(QMainWindow):
         self.generation.song_source = lambda: self.music.song
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()
+        if self.model_note:
+            self.statusBar().showMessage(self.model_note, 30_000)
+        self.check_project_model()
         # keys go to the timeline first (Space plays), not to the inspector's text box
         self.timeline_view.setFocus()
 
@@ -127,8 +134,9 @@ class MainWindow(QMainWindow):
         return dock
 
     def _build_status_bar(self) -> None:
-        self.model_label = QLabel(f"Model: {self.model_name} (loads on first Generate)")
+        self.model_label = QLabel()
         self.model_label.setObjectName("modelLabel")
+        self._show_model(f"{self.model_name} (loads on first Generate)")
         self.stall_label = QLabel("")
         self.statusBar().addPermanentWidget(self.stall_label)
         self.statusBar().addPermanentWidget(self.model_label)
@@ -295,6 +303,7 @@ class MainWindow(QMainWindow):
         self.selection.select(0 if len(timeline) else None)
         self.playback.seek(0)
         self.viewport.reset_view()
+        self.check_project_model()
 
     def _on_timeline_changed(self) -> None:
         # Decoding happens once per event-loop turn however many edits arrived meanwhile.
@@ -368,12 +377,49 @@ class MainWindow(QMainWindow):
     def _on_clean_changed(self, _clean: bool) -> None:
         self.files.update_title()
 
+    def _show_model(self, description: str) -> None:
+        text = f"Model: {description}"
+        if self.model_note:
+            text = f"⚠ {text} — {self.model_note}"
+            self.model_label.setStyleSheet("color: #c0392b")
+        self.model_label.setText(text)
+        self.model_label.setToolTip(self.model_note or "")
+
     def _on_model_ready(self, loaded: LoadedModel) -> None:
-        self.model_label.setText(f"Model: {loaded.description}")
+        first = self.loaded_model is None
+        self.loaded_model = loaded
+        self._show_model(loaded.description)
+        if first:
+            self.check_project_model()
         timeline = self.editor.timeline
-        # replace only the model's fields: the settings carry more (the audio track)
-        timeline.set_settings(dataclasses.replace(timeline.settings, model=loaded.name,
-                                                  model_hash=loaded.content_hash))
+        if not any(segment.takes for segment in timeline.segments):
+            # replace only the model's fields: the settings carry more (the audio track)
+            timeline.set_settings(dataclasses.replace(timeline.settings, model=loaded.name,
+                                                      model_hash=loaded.content_hash))
+
+    def project_model_mismatch(self) -> str | None:
+        """A sentence when the project's motions were made with another model than the studio's."""
+        timeline = self.editor.timeline
+        settings = timeline.settings
+        if not any(segment.takes for segment in timeline.segments):
+            return None
+        loaded = self.loaded_model
+        if loaded is not None and settings.model_hash:
+            if settings.model_hash == loaded.content_hash:
+                return None
+            running = f"{loaded.name} (hash {loaded.content_hash[:8]})"
+        elif settings.model != self.model_name:
+            running = self.model_name
+        else:
+            return None
+        made = settings.model + (f" (hash {settings.model_hash[:8]})" if settings.model_hash else "")
+        return (f"This project's motions were made with the model {made}; the studio runs {running}: "
+                "segments generated now come from another model, and their seams may not match")
+
+    def check_project_model(self) -> None:
+        mismatch = self.project_model_mismatch()
+        if mismatch:
+            self.statusBar().showMessage(mismatch, 30_000)
 
     # ----- edits
     def _with_selected(self, action) -> None:

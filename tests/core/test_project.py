@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from amd_core.errors import FileFormatError
+from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.project import (
     FORMAT_VERSION,
     autosave_path,
@@ -182,3 +182,46 @@ def test_format_version_is_written(tmp_path: Path):
     document = json.loads(path.read_text())
     assert document["format"] == "amdproj" and document["version"] == FORMAT_VERSION
     assert document["checkpoint"] == {"name": "default", "hash": ""}
+
+
+def _poison_take(path: Path, segment: int, take: int) -> None:
+    """Turn one stored motion into NaN, as an imported clip whose conversion divided 0 by 0 was."""
+    import base64
+
+    document = json.loads(path.read_text())
+    features = document["segments"][segment]["takes"][take]["features"]
+    array = np.frombuffer(base64.b64decode(features["base64"]), "<f4").copy()
+    array[5] = np.nan
+    features["base64"] = base64.b64encode(array.tobytes()).decode("ascii")
+    path.write_text(json.dumps(document))
+
+
+def test_a_take_with_nan_is_never_made_so_never_saved():
+    features = np.zeros((10, 263), np.float32)
+    features[3, 7] = np.nan
+    with pytest.raises(InvalidInputError, match="NaN"):
+        Take(features=features, seed=0, prompt="x")
+
+
+def test_a_project_holding_a_take_with_nan_opens_without_it_and_says_so(tmp_path: Path):
+    timeline = sample_timeline()  # segment 1: takes 1 (active) and 2; segment 2: one take
+    timeline.set_status(1, Status(SegmentState.DONE))
+    path = save_project(tmp_path / "p.amdproj", timeline)
+    _poison_take(path, 0, 0)  # segment 1's active take
+    notes: list[str] = []
+    opened = load_project(path, notes)
+    assert notes == ["segment 1, take 1 held NaN or infinite numbers and was left out"]
+    first = opened[0]
+    assert len(first.takes) == 1 and first.take == timeline[0].takes[1]
+    assert first.status.state is SegmentState.STALE  # the motion it showed is gone
+    assert opened[1].status.state is SegmentState.STALE  # it was made on the dropped motion
+    # the file itself is left as it was: the user decides whether to save without the take
+    assert load_project(path, []) is not None
+
+    # a take that is not the active one just goes; the active one keeps pointing at its motion
+    path = save_project(tmp_path / "q.amdproj", timeline)
+    _poison_take(path, 0, 1)
+    notes = []
+    opened = load_project(path, notes)
+    assert len(notes) == 1 and opened[0].take == timeline[0].take
+    assert opened[0].status == timeline[0].status
