@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Callable
@@ -19,6 +20,9 @@ def replace_atomically(path: str | Path, write: Callable[[str], None]) -> Path:
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     os.close(handle)
     try:
+        # mkstemp makes the file private (0600); the result gets the mode of the file it
+        # replaces, or the one any new file of the user gets (0666 less the umask).
+        os.chmod(temporary, _mode_for(path))
         write(temporary)
         with open(temporary, "rb+") as written:
             os.fsync(written.fileno())
@@ -28,6 +32,27 @@ def replace_atomically(path: str | Path, write: Callable[[str], None]) -> Path:
             os.unlink(temporary)
     _sync_folder(folder)
     return path
+
+
+def _mode_for(path: Path) -> int:
+    try:
+        return stat.S_IMODE(os.stat(path).st_mode)
+    except OSError:
+        return 0o666 & ~_umask()
+
+
+def _umask() -> int:
+    """The process's umask, read without changing it where the system tells it (Linux)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: set and restore it (briefly process-wide)
+    os.umask(mask)
+    return mask
 
 
 def write_text_atomically(path: str | Path, text: str, newline: str | None = None) -> Path:
