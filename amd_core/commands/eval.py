@@ -5,7 +5,9 @@
 Single segments (FID, R-precision, MultiModal distance, Diversity, MultiModality, each over
 repeated runs with a 95% interval, next to the real motion), compound motion (AMD against
 the Joint, Interpolation and Fill baselines, with seam jerk, foot skating and ground
-penetration), and the duration predictor's four-fold cross-validation. A music model (or
+penetration), the duration predictor's four-fold cross-validation, and prompt adherence
+(paraphrased prompts alone and in a long timeline, judged by the kinematic probe of
+`amd_core.evaluation.probe`; needs no dataset). A music model (or
 --only music) is also scored on music: Beat Align Score, FID_k and FID_g of music-only dances
 on the test split's synthesised tracks (`amd_core.evaluation.music`). With --report, the
 tables and plots go to DIR/README.md and PNG files beside it; the tables are printed too.
@@ -44,8 +46,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
     parser.add_argument("--sampler", default="amd", choices=("amd", "ddim"))
     parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
-    parser.add_argument("--only", action="append", choices=("single", "compound", "duration", "music"),
-                        help="run only this part (repeatable); default: all three, and music for a music model")
+    parser.add_argument("--only", action="append", choices=("single", "compound", "duration", "adherence", "music"),
+                        help="run only this part (repeatable); default: all four, and music for a music model")
+    parser.add_argument("--adherence-seeds", type=int, default=3, help="seeds per adherence prompt alone (default 3)")
+    parser.add_argument("--adherence-segments", type=int, default=40,
+                        help="segments of the adherence timeline (default 40)")
+    parser.add_argument("--adherence-frames", type=int, default=120,
+                        help="frames per adherence segment (default 120; 0: the duration predictor's)")
+    parser.add_argument("--adherence-prompts", type=Path,
+                        help="prompts file like amd_core/evaluation/adherence_prompts.json (default: that one)")
     parser.add_argument("--music-dances", type=int, default=60, help="dances of the music part (default 60)")
     parser.add_argument("--limit", type=int, help="use at most this many test clips (a quick look)")
     parser.add_argument("--seed", type=int, default=0)
@@ -58,19 +67,23 @@ def _positive(name: str, value: int | None, allow_zero: bool = False) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from amd_core.evaluation.adherence import AdherenceSettings, adherence_tables
     from amd_core.evaluation.compound import CompoundSettings
     from amd_core.evaluation.pipeline import EvaluationPlan, bundled_evaluator_dir, run_evaluation
     from amd_core.evaluation.protocol import ProtocolSettings
-    from amd_core.evaluation.report import compound_tables, duration_table, single_table, write_report
+    from amd_core.evaluation.report import compound_tables, duration_table, probe_table, single_table, write_report
     from amd_core.evaluation.sampling import SamplingSettings
 
-    for name in ("repeats", "mm_texts", "compound_repeats", "compound_pairs", "steps", "limit"):
+    for name in ("repeats", "mm_texts", "compound_repeats", "compound_pairs", "steps", "limit", "adherence_seeds"):
         _positive(name.replace("_", "-"), getattr(args, name))
     _positive("mm-runs", args.mm_runs, allow_zero=True)
-    if args.data is None:
+    _positive("adherence-frames", args.adherence_frames, allow_zero=True)
+    if args.adherence_segments < 2:
+        raise InvalidInputError(f"--adherence-segments must be at least 2, got {args.adherence_segments}")
+    parts = tuple(args.only) if args.only else ("single", "compound", "duration", "adherence")
+    if args.data is None and set(parts) - {"adherence"}:
         raise InvalidInputError(
             f"no dataset: pass --data DIR (a folder made by `amd data build`) or set ${DATA_ENV}")
-    parts = tuple(args.only) if args.only else ("single", "compound", "duration")
     if args.only is None and _takes_music(args.model):
         parts += ("music",)
     if "music" in parts:
@@ -87,16 +100,22 @@ def run(args: argparse.Namespace) -> int:
                                   seed=args.seed, sampling=sampling),
         compound=CompoundSettings(repeats=args.compound_repeats, pairs=args.compound_pairs, seed=args.seed,
                                   sampling=sampling),
+        adherence=AdherenceSettings(frames=args.adherence_frames or None, seeds=args.adherence_seeds,
+                                    timeline_segments=args.adherence_segments, seed=args.seed),
+        adherence_prompts=args.adherence_prompts,
         parts=parts,
         limit=args.limit,
     )
     results = run_evaluation(plan, log=lambda line: print(line, file=sys.stderr, flush=True))
     if results.single is not None:
         print(single_table(results.single))
+        print(probe_table(results.single))
     if results.compound is not None:
         print(compound_tables(results.compound))
     if results.duration_cv is not None or results.duration_shipped is not None:
         print(duration_table(results.duration_cv, results.duration_shipped))
+    if results.adherence is not None:
+        print(adherence_tables(results.adherence))
     if args.report is not None:
         print(f"report written to {write_report(args.report, results)}")
     return 0

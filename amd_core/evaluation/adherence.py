@@ -37,10 +37,9 @@ from amd_core.evaluation.probe import (
     THRESHOLDS,
     Thresholds,
     classify,
-    gesture_of,
+    grouped_accuracy,
     kind_of,
     measure,
-    side_of,
 )
 
 PROMPTS_FILE = "adherence_prompts.json"
@@ -282,13 +281,27 @@ def _accuracy(correct: int, total: int) -> str:
 
 
 def _grouped(judged: Sequence[Judgement]) -> dict[str, tuple[int, int]]:
-    """Hand segments: side right (left/right/both), gesture right (wave/raise); travel: kind right."""
-    hands = [j for j in judged if side_of(j.expected)]
-    return {
-        "hand side (left / right / both)": (sum(side_of(j.predicted) == side_of(j.expected) for j in hands), len(hands)),
-        "wave vs raise": (sum(gesture_of(j.predicted) == gesture_of(j.expected) for j in hands), len(hands)),
-        "kind (travel / hand / bow)": (sum(kind_of(j.predicted) == kind_of(j.expected) for j in judged), len(judged)),
-    }
+    groups = grouped_accuracy([j.expected for j in judged], [j.predicted for j in judged])
+    groups.pop("action class")
+    return groups
+
+
+def adherence_summary(result: AdherenceResult) -> str:
+    """One paragraph: what was generated and how it was judged."""
+    s, info = result.settings, result.info
+    frames = f"{s.frames} frames ({s.frames / 20:.1f} s)" if s.frames else "the predicted length"
+    parts = []
+    if result.alone:
+        parts.append(f"each of the {info.get('prompts', '?')} prompts alone with {s.seeds} seed(s)")
+    if result.timeline:
+        parts.append(f"one {len(result.timeline)}-segment timeline in which every class follows every other kind "
+                     f"of action ({result.transitions_covered} of the {result.transitions_required} "
+                     "kind-to-class transitions)")
+    return (f"Paraphrased prompts (`amd_core/evaluation/adherence_prompts.json`, none a training caption), "
+            f"{' and '.join(parts)}; every segment {frames}, sampled with {info.get('steps')} steps of "
+            f"`{info.get('sampler')}`, guidance {info.get('guidance')}. Each segment is judged by the kinematic "
+            "probe in its own starting frame. Takes: the mean joint distance of two seeds of the same prompt "
+            "and past, each frame's pelvis on the same spot.")
 
 
 def adherence_tables(result: AdherenceResult) -> str:

@@ -11,7 +11,9 @@ T2M's loader does. Clips shorter than 40 rows are left out (T2M's minimum). Long
 T2M's loader does, so the ground truth and the generations have the same lengths.
 
 A clip's label is its content label when the name says it (the Bandai builder's names,
-`dataset-N_<content>_<style>_<take>`), else None; the report breaks R-precision down by it.
+`dataset-N_<content>_<style>_<take>`; a mirror image, `mirror-...`, has the other side's
+content, "wave-left-hand" for a mirrored "wave-right-hand"), else None; the report breaks
+R-precision down by it.
 """
 
 from __future__ import annotations
@@ -25,13 +27,14 @@ import numpy as np
 import torch
 
 from amd_core.data.folder import HumanML3DFolder
+from amd_core.data.mirror import mirror_label
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.text.encoder import TextEncoder
 
 MIN_FRAMES = 40
 MAX_FRAMES = 196
 SPLITS = ("train", "val", "test")
-_LABELLED_NAME = re.compile(r"^dataset-\d+_([^_]+)_[^_]+_\d+$")
+_LABELLED_NAME = re.compile(r"^(mirror-)?dataset-\d+_([^_]+)_[^_]+_\d+$")
 _TEXT_CHUNK = 256
 
 
@@ -65,7 +68,9 @@ class EvalPair:
 
 def clip_label(name: str) -> str | None:
     match = _LABELLED_NAME.match(name)
-    return match.group(1) if match else None
+    if match is None:
+        return None
+    return mirror_label(match.group(2)) if match.group(1) else match.group(2)
 
 
 def crop_window(features: np.ndarray, rng: np.random.Generator, max_frames: int = MAX_FRAMES) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Everything `amd eval` does, in order: load, score single segments, compound motion, durations.
+"""Everything `amd eval` does, in order: load, score single segments, compound motion, durations,
+prompt adherence.
 
     results = run_evaluation(EvaluationPlan(model="default", data=Path(...)), log=print)
     write_report("docs/report", results)
@@ -13,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from amd_core.errors import InvalidInputError
+from amd_core.evaluation.adherence import AdherenceSettings
 from amd_core.evaluation.compound import CompoundSettings, evaluate_compound
 from amd_core.evaluation.dataset import load_pairs, load_split
 from amd_core.evaluation.duration_cv import cross_validated_duration, shipped_duration_scores
@@ -20,7 +22,9 @@ from amd_core.evaluation.evaluator_model import load_evaluator, read_evaluator_c
 from amd_core.evaluation.protocol import EmbeddingSpace, ProtocolSettings, evaluate_single_segments
 from amd_core.evaluation.report import EvaluationResults
 
-PARTS = ("single", "compound", "duration")
+PARTS = ("single", "compound", "duration", "adherence")
+# Parts that read the dataset (adherence needs only the model).
+DATA_PARTS = ("single", "compound", "duration")
 
 
 def bundled_evaluator_dir() -> Path:
@@ -36,11 +40,13 @@ class EvaluationPlan:
     evaluator: Path = field(default_factory=bundled_evaluator_dir)
     protocol: ProtocolSettings = field(default_factory=ProtocolSettings)
     compound: CompoundSettings = field(default_factory=CompoundSettings)
+    adherence: AdherenceSettings = field(default_factory=AdherenceSettings)
+    adherence_prompts: Path | None = None   # None: the package's adherence_prompts.json
     parts: tuple[str, ...] = PARTS
     limit: int | None = None          # at most this many test clips (a quick look)
 
     def __post_init__(self) -> None:
-        if self.data is None:
+        if self.data is None and set(self.parts) & set(DATA_PARTS):
             raise InvalidInputError(
                 "no dataset given: pass --data DIR, a HumanML3D-format folder made by `amd data build`")
         unknown = set(self.parts) - set(PARTS)
@@ -76,19 +82,25 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
     say = log or (lambda line: None)
     started = time.perf_counter()
     checkpoint = load_checkpoint(plan.model)
-    evaluator_config = read_evaluator_config(plan.evaluator)
-    evaluator = load_evaluator(plan.evaluator)
-    wanted = evaluator.config.text_encoder
-    model_encoder = checkpoint.text_encoder
-    text_encoder = model_encoder if model_encoder.id == wanted else make_text_encoder(wanted)
-    space = EmbeddingSpace(evaluator, text_encoder)
-    clips = load_split(plan.data, "test", limit=plan.limit)
-    say(f"model {checkpoint.name} ({checkpoint.config.data_id}, step {checkpoint.config.step}); "
-        f"{len(clips)} test clips, {sum(len(c.captions) for c in clips)} captions")
+    uses_data = bool(set(plan.parts) & set(DATA_PARTS))
+    evaluator_config, clips = {}, []
+    if uses_data:
+        evaluator_config = read_evaluator_config(plan.evaluator)
+        clips = load_split(plan.data, "test", limit=plan.limit)
+        say(f"model {checkpoint.name} ({checkpoint.config.data_id}, step {checkpoint.config.step}); "
+            f"{len(clips)} test clips, {sum(len(c.captions) for c in clips)} captions")
+    space = None
+    if "single" in plan.parts or "compound" in plan.parts:
+        evaluator = load_evaluator(plan.evaluator)
+        wanted = evaluator.config.text_encoder
+        model_encoder = checkpoint.text_encoder
+        text_encoder = model_encoder if model_encoder.id == wanted else make_text_encoder(wanted)
+        space = EmbeddingSpace(evaluator, text_encoder)
     sampling = plan.protocol.sampling
     info = {
         "model": checkpoint.name, "model_hash": checkpoint.content_hash, "model_data": checkpoint.config.data_id,
-        "model_step": checkpoint.config.step, "data": str(plan.data), "data_id": _data_id(Path(plan.data)),
+        "model_step": checkpoint.config.step, "data": None if plan.data is None else str(plan.data),
+        "data_id": None if plan.data is None else _data_id(Path(plan.data)),
         "evaluator": _shown_path(plan.evaluator), "test_clips": len(clips),
         "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance, "bf16": sampling.bf16,
         "repeats": plan.protocol.repeats, "mm_runs": plan.protocol.mm_runs, "mm_texts": plan.protocol.mm_texts,
@@ -99,7 +111,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
     if checkpoint.config.data_id == "untrained":
         notes.append("This checkpoint is untrained (freshly initialised weights): its numbers show the scale of "
                      "the metrics for noise-like motion, not a model's quality.")
-    single = compound = cv = shipped = None
+    single = compound = cv = shipped = adherence = None
     if "single" in plan.parts:
         single = evaluate_single_segments(checkpoint, space, clips, plan.protocol, checkpoint.name, log=say)
     if "compound" in plan.parts:
@@ -114,7 +126,18 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
             notes.append("The checkpoint has no duration predictor of its own; only the cross-validation is reported.")
         elif not test_clips:
             notes.append("The test split has no clip of 40 frames or more to score the checkpoint's duration predictor on.")
+    if "adherence" in plan.parts:
+        import torch
+
+        from amd_core.evaluation.adherence import evaluate_adherence, load_prompts
+        from amd_core.generation.generator import Generator
+
+        generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
+                                              sampler=sampling.sampler,
+                                              dtype=torch.bfloat16 if sampling.bf16 else None)
+        adherence = evaluate_adherence(generator, load_prompts(plan.adherence_prompts), plan.adherence, log=say)
     info["seconds"] = round(time.perf_counter() - started, 1)
-    info["settings"] = {"protocol": asdict(plan.protocol), "compound": asdict(plan.compound)}
+    info["settings"] = {"protocol": asdict(plan.protocol), "compound": asdict(plan.compound),
+                        "adherence": asdict(plan.adherence)}
     retrieval = evaluator_config.get("metadata", {}).get("test_retrieval")
-    return EvaluationResults(info, single, compound, cv, shipped, retrieval, notes)
+    return EvaluationResults(info, single, compound, cv, shipped, retrieval, notes, adherence=adherence)

@@ -418,6 +418,20 @@ def labelled_motions(root, split: str, min_frames: int = MIN_CLIP_FRAMES) -> lis
     return result
 
 
+def grouped_accuracy(truth: Sequence[str | None], predicted: Sequence[str]) -> dict[str, tuple[int, int]]:
+    """(correct, total) of the distinctions the probe makes, over the motions with a true class:
+    the hand's side (left / right / both) and gesture (wave / raise) of hand motions, the kind of
+    action (travel / hand / bow), and the class itself."""
+    pairs = [(t, p) for t, p in zip(truth, predicted) if t is not None]
+    hands = [(t, p) for t, p in pairs if side_of(t)]
+    return {
+        "hand side (left / right / both)": (sum(side_of(p) == side_of(t) for t, p in hands), len(hands)),
+        "wave vs raise": (sum(gesture_of(p) == gesture_of(t) for t, p in hands), len(hands)),
+        "kind (travel / hand / bow)": (sum(kind_of(p) == kind_of(t) for t, p in pairs), len(pairs)),
+        "action class": (sum(p == t for t, p in pairs), len(pairs)),
+    }
+
+
 def accuracy_by_class(truth: Sequence[str], predicted: Sequence[str]) -> dict[str, tuple[int, int]]:
     """(correct, total) per true class, in `CLASSES` order."""
     table: dict[str, tuple[int, int]] = {}

@@ -1,13 +1,21 @@
 """The T2M evaluation protocol for single segments, for a checkpoint and for the ground truth.
 
-One run draws, for every test clip and each of its captions, a motion window (clips longer
-than 196 rows are cut at random) and generates a motion of the same length from the caption.
-Both sets are embedded by the evaluator and scored the same way:
+Each run splits the test clips into two disjoint halves at random (`split_halves`: by
+captured clip, so a clip, its mirror image and its captioned spans stay together; every
+content label divided evenly). For every clip of the scored half and each of its captions it
+draws a motion window (clips longer than 196 rows are cut at random) and generates a motion of
+the same length from the caption. Both sets are embedded by the evaluator and scored the same
+way:
 
   R-precision  top 1/2/3 in batches of 32 (two captions of one clip never share a batch)
-  FID          against reference statistics of the real test motions (a separate draw)
+  FID          against reference statistics of the other half's real motions, so the real
+               motion's own FID is a floor measured between two disjoint sets of real motion
+               (against itself it would read 0), and the model's is comparable with it
   MM distance  mean distance between each motion and its caption
   Diversity    300 random pairs of motions
+  probe        the kinematic probe's action class of each motion against its clip's
+               (`amd_core.evaluation.probe`): per label, and whether the hand's side
+               (left / right / both) and the gesture (wave / raise) come out right
 MultiModality takes `mm_texts` captions, generates each `mm_repeats` times and averages the
 distance of `mm_pairs` pairs of generations per caption. Runs are repeated (`repeats`, and
 `mm_runs` for MultiModality) and each metric is reported with its 95% interval.
@@ -22,7 +30,8 @@ import numpy as np
 import torch
 
 from amd_core.errors import InvalidInputError
-from amd_core.evaluation.dataset import EvalClip, crop_window, encode_captions
+from amd_core.data.mirror import MIRROR_PREFIX
+from amd_core.evaluation.dataset import EvalClip, clip_label, crop_window, encode_captions
 from amd_core.evaluation.evaluator_model import Evaluator
 from amd_core.evaluation.metrics import (
     DIVERSITY_PAIRS,
@@ -35,6 +44,7 @@ from amd_core.evaluation.metrics import (
     multimodality,
     r_precision,
 )
+from amd_core.evaluation.probe import CLASSES, class_of_clip, grouped_accuracy, probe_features
 from amd_core.evaluation.sampling import SamplingSettings, generate_segments
 from amd_core.evaluation.train_evaluator import pad_motions
 from amd_core.text.encoder import TextEncoder
@@ -77,17 +87,46 @@ class Samples:
 
 
 @dataclass(frozen=True)
+class ProbeAccuracy:
+    """How often the kinematic probe saw each motion's own action class, over all runs."""
+
+    classes: dict[str, tuple[int, int]]     # true class -> (correct, total)
+    groups: dict[str, tuple[int, int]]      # hand side, wave vs raise, kind, action class -> (correct, total)
+    confusions: dict[str, dict[str, int]]   # true class -> {predicted: count}
+
+    @classmethod
+    def of(cls, truth: Sequence[str | None], predicted: Sequence[str]) -> "ProbeAccuracy":
+        classes, confusions = {}, {}
+        for label in CLASSES:
+            rows = [p for t, p in zip(truth, predicted) if t == label]
+            if rows:
+                classes[label] = (sum(p == label for p in rows), len(rows))
+                counts: dict[str, int] = {}
+                for p in rows:
+                    counts[p] = counts.get(p, 0) + 1
+                confusions[label] = dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+        return cls(classes, grouped_accuracy(truth, predicted), confusions)
+
+    def to_dict(self) -> dict:
+        return {"classes": {k: list(v) for k, v in self.classes.items()},
+                "groups": {k: list(v) for k, v in self.groups.items()}, "confusions": self.confusions}
+
+
+@dataclass(frozen=True)
 class RowResult:
-    """One row of a metric table: each metric over the runs, and per-label top-3 R-precision."""
+    """One row of a metric table: each metric over the runs, per-label top-3 R-precision, and
+    the kinematic probe's accuracy (None where it was not measured)."""
 
     name: str
     metrics: dict[str, Interval]
     per_label_top3: dict[str, float]
     runs: dict[str, list[float]]
+    probe: ProbeAccuracy | None = None
 
     def to_dict(self) -> dict:
         return {"name": self.name, "metrics": {k: v.to_dict() for k, v in self.metrics.items()},
-                "per_label_top3": self.per_label_top3, "runs": self.runs}
+                "per_label_top3": self.per_label_top3, "runs": self.runs,
+                "probe": None if self.probe is None else self.probe.to_dict()}
 
 
 class EmbeddingSpace:
@@ -132,10 +171,52 @@ def draw_samples(clips: Sequence[EvalClip], rng: np.random.Generator, max_frames
     return Samples(captions, np.asarray(groups), motions, labels)
 
 
-def reference_statistics(space: EmbeddingSpace, clips: Sequence[EvalClip], seed: int, max_frames: int) -> GaussianStatistics:
-    """Statistics of the real test motions that every FID is measured against (its own draw of windows)."""
-    rng = np.random.default_rng([seed, 7919])
+def reference_statistics(space: EmbeddingSpace, clips: Sequence[EvalClip], seed: int, max_frames: int,
+                         run: int = 0) -> GaussianStatistics:
+    """Statistics of real motions that FIDs are measured against (their own draw of windows)."""
+    rng = np.random.default_rng([seed, 7919, run])
     return GaussianStatistics.of(space.motions([crop_window(c.features, rng, max_frames) for c in clips for _ in c.captions]))
+
+
+def source_of(name: str) -> str:
+    """The captured clip a motion comes from: a mirror image and a captioned span count as their clip."""
+    base = name.split("@", 1)[0]
+    return base[len(MIRROR_PREFIX):] if base.startswith(MIRROR_PREFIX) else base
+
+
+def split_halves(clips: Sequence[EvalClip], rng: np.random.Generator) -> tuple[list[int], list[int]]:
+    """Two disjoint halves of `clips` (indices): whole captured clips go to one half or the other
+    (with their mirror images and spans), each content label's clips dealt out alternately in a
+    random order, so both halves hold every action about equally often."""
+    by_label: dict[str, dict[str, list[int]]] = {}
+    for index, clip in enumerate(clips):
+        source = source_of(clip.name)
+        by_label.setdefault(clip_label(source) or "", {}).setdefault(source, []).append(index)
+    halves: tuple[list[int], list[int]] = ([], [])
+    extra = 0
+    for label in sorted(by_label):
+        sources = sorted(by_label[label])
+        for rank, pick in enumerate(rng.permutation(len(sources))):
+            halves[(rank + extra) % 2].extend(by_label[label][sources[pick]])
+        extra += len(sources) % 2  # an odd label's extra clip goes to the halves in turn
+    if not halves[0] or not halves[1]:
+        raise InvalidInputError(
+            f"the real-motion floor compares two disjoint halves of the test clips; {len(clips)} clip(s) from "
+            f"{len({source_of(c.name) for c in clips})} captured clip(s) cannot be split: evaluate more clips")
+    return sorted(halves[0]), sorted(halves[1])
+
+
+class _ProbeCache:
+    """Probe labels of real windows, which repeat from run to run."""
+
+    def __init__(self):
+        self._seen: dict[tuple, str] = {}
+
+    def label(self, name: str, motion: np.ndarray) -> str:
+        key = (name, motion.shape[0], motion[:, :4].tobytes())
+        if key not in self._seen:
+            self._seen[key] = probe_features(motion).label
+        return self._seen[key]
 
 
 def score_run(space: EmbeddingSpace, samples: Samples, motions: Sequence[np.ndarray], reference: GaussianStatistics,
@@ -161,9 +242,9 @@ def per_label_top3(labels: Sequence[str | None], ranks: Sequence[np.ndarray]) ->
     return {label: float(np.mean(values)) for label, values in sorted(hits.items())}
 
 
-def _summarise(name: str, runs: dict[str, list[float]], labels, ranks) -> RowResult:
+def _summarise(name: str, runs: dict[str, list[float]], labels, ranks, probe: ProbeAccuracy | None = None) -> RowResult:
     metrics = {key: confidence_interval(values) for key, values in runs.items() if values}
-    return RowResult(name, metrics, per_label_top3(labels, ranks), runs)
+    return RowResult(name, metrics, per_label_top3(labels, ranks), runs, probe)
 
 
 def evaluate_single_segments(
@@ -176,28 +257,39 @@ def evaluate_single_segments(
 ) -> tuple[RowResult, RowResult]:
     """(ground truth row, model row) of the single-segment metric table."""
     max_frames = min(checkpoint.model.config.max_frames, 196)
-    reference = reference_statistics(space, clips, settings.seed, max_frames)
     truth_runs: dict[str, list[float]] = {key: [] for key in METRICS}
     model_runs: dict[str, list[float]] = {key: [] for key in METRICS}
+    labels: list[str | None] = []
     truth_ranks, model_ranks = [], []
-    samples = None
+    classes: list[str | None] = []
+    truth_probe: list[str] = []
+    model_probe: list[str] = []
+    cache = _ProbeCache()
     for run in range(settings.repeats):
+        scored, held = split_halves(clips, np.random.default_rng([settings.seed, run, 3]))
+        half = [clips[i] for i in scored]
+        reference = reference_statistics(space, [clips[i] for i in held], settings.seed, max_frames, run)
         rng = np.random.default_rng([settings.seed, run])
-        samples = draw_samples(clips, rng, max_frames)
+        samples = draw_samples(half, rng, max_frames)
         generator = torch.Generator().manual_seed(settings.seed * 100_003 + run)
         generated = generate_segments(checkpoint, samples.captions, samples.lengths, settings.sampling, generator)
-        # Each sample keeps its place, so the labels line up with the ranks of every run.
         truth, ranks = score_run(space, samples, samples.motions, reference, np.random.default_rng([settings.seed, run, 1]),
                                  settings.diversity_pairs)
         truth_ranks.append(ranks)
-        scored, ranks = score_run(space, samples, generated, reference, np.random.default_rng([settings.seed, run, 1]),
-                                  settings.diversity_pairs)
+        scored_values, ranks = score_run(space, samples, generated, reference,
+                                         np.random.default_rng([settings.seed, run, 1]), settings.diversity_pairs)
         model_ranks.append(ranks)
+        labels += samples.labels
+        names = [half[g].name for g in samples.groups]
+        classes += [class_of_clip(n) for n in names]
+        truth_probe += [cache.label(n, m) for n, m in zip(names, samples.motions)]
+        model_probe += [probe_features(m).label for m in generated]
         for key in truth:
             truth_runs[key].append(truth[key])
-            model_runs[key].append(scored[key])
+            model_runs[key].append(scored_values[key])
         if log is not None:
-            log(f"run {run + 1}/{settings.repeats}: " + ", ".join(f"{k} {v:.3f}" for k, v in scored.items()))
+            log(f"run {run + 1}/{settings.repeats}: " + ", ".join(f"{k} {v:.3f}" for k, v in scored_values.items())
+                + f" (real floor: FID {truth['fid']:.3f})")
     for run in range(settings.mm_runs):
         rng = np.random.default_rng([settings.seed, run, 2])
         value = multimodality_run(checkpoint, space, clips, settings, rng, max_frames,
@@ -205,8 +297,10 @@ def evaluate_single_segments(
         model_runs["multimodality"].append(value)
         if log is not None:
             log(f"multimodality run {run + 1}/{settings.mm_runs}: {value:.3f}")
-    labels = samples.labels
-    return _summarise("Real motion", truth_runs, labels, truth_ranks), _summarise(name, model_runs, labels, model_ranks)
+    # Each run scores its own half: the labels and ranks of all runs side by side.
+    truth_ranks, model_ranks = [np.concatenate(truth_ranks)], [np.concatenate(model_ranks)]
+    return (_summarise("Real motion", truth_runs, labels, truth_ranks, ProbeAccuracy.of(classes, truth_probe)),
+            _summarise(name, model_runs, labels, model_ranks, ProbeAccuracy.of(classes, model_probe)))
 
 
 def multimodality_run(checkpoint, space: EmbeddingSpace, clips: Sequence[EvalClip], settings: ProtocolSettings,

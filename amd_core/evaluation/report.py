@@ -6,7 +6,9 @@ Writes `README.md` (the tables), `results.json` (every number, per run), and the
 `seam_jerk.png` (mean jerk around the seam for the real transitions and each mode),
 `per_label_r_precision.png` (top-3 R-precision of each content label, real against
 generated) and `compound_metrics.png` (FID and peak seam jerk of each mode with their 95%
-intervals). Plots are drawn by matplotlib's Agg backend: no display is needed.
+intervals). Plots are drawn by matplotlib's Agg backend: no display is needed. The kinematic
+probe's per-label accuracy of real and generated motion (`probe_table`) and the prompt
+adherence benchmark (`amd_core.evaluation.adherence`) have tables of their own.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -22,6 +24,9 @@ from amd_core.duration import CrossValidation, DurationMetrics
 from amd_core.evaluation.compound import MODE_NAMES, CompoundResult
 from amd_core.evaluation.metrics import Interval
 from amd_core.evaluation.protocol import RowResult
+
+if TYPE_CHECKING:
+    from amd_core.evaluation.adherence import AdherenceResult
 
 SINGLE_COLUMNS = (
     ("r_precision_top1", "R-prec. top 1 ↑"), ("r_precision_top2", "top 2 ↑"), ("r_precision_top3", "top 3 ↑"),
@@ -40,6 +45,7 @@ class EvaluationResults:
     duration_shipped: DurationMetrics | None = None
     evaluator_retrieval: dict | None = None
     notes: list[str] = field(default_factory=list)
+    adherence: "AdherenceResult | None" = None
 
     def to_dict(self) -> dict:
         return {
@@ -51,6 +57,7 @@ class EvaluationResults:
             "duration_shipped": None if self.duration_shipped is None else self.duration_shipped.to_dict(),
             "evaluator_retrieval": self.evaluator_retrieval,
             "notes": self.notes,
+            "adherence": None if self.adherence is None else self.adherence.to_dict(),
         }
 
 
@@ -75,6 +82,26 @@ def single_table(rows: tuple[RowResult, ...]) -> str:
     header = ["Method", *(title for _, title in SINGLE_COLUMNS)]
     body = [[f"**{row.name}**" if i == 0 else row.name, *(_cell(row.metrics.get(key)) for key, _ in SINGLE_COLUMNS)]
             for i, row in enumerate(rows)]
+    return markdown_table(header, body)
+
+
+def _share(counts: tuple[int, int] | None) -> str:
+    if not counts or not counts[1]:
+        return "–"
+    return f"{counts[0] / counts[1]:.0%} ({counts[1]})"
+
+
+def probe_table(rows: tuple[RowResult, ...]) -> str:
+    """Per action class, how often the kinematic probe saw the clip's own action in each row's
+    motions, then the grouped distinctions (hand side, wave vs raise, kind, class)."""
+    probed = [row for row in rows if row.probe is not None]
+    if not probed:
+        return ""
+    header = ["Probe label", *(row.name for row in probed)]
+    labels = [label for label in dict.fromkeys(k for row in probed for k in row.probe.classes)]
+    body = [[label, *(_share(row.probe.classes.get(label)) for row in probed)] for label in labels]
+    groups = list(dict.fromkeys(k for row in probed for k in row.probe.groups))
+    body += [[f"**{group}**", *(_share(row.probe.groups.get(group)) for row in probed)] for group in groups]
     return markdown_table(header, body)
 
 
@@ -233,9 +260,25 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
             f"{_runs(runs)} over every caption of every test clip; MultiModality over "
             f"{_runs(mm.runs if mm else 0)} of {info.get('mm_texts')} captions generated {info.get('mm_repeats')} times "
             f"each, {info.get('mm_pairs')} pairs per caption. Distances are between unit vectors (0..2).\n")
+        parts.append(
+            "The real-motion row is a floor, not a copy: each run splits the test clips into two disjoint "
+            "halves (a captured clip with its mirror image always in one half, every action divided evenly); "
+            "the real motions of one half are scored against the other half's, and the model generates from "
+            "the first half's captions and is scored against the same other half. Its FID is what two sets of "
+            "real motion differ by, the best a model can expect.\n")
         parts.append(single_table(results.single))
         plot_per_label(truth, model, folder / "per_label_r_precision.png")
         parts.append("\n![Top-3 R-precision per content label](per_label_r_precision.png)\n")
+        table = probe_table(results.single)
+        if table:
+            parts.append("### What the body does: the kinematic probe\n")
+            parts.append(
+                "The share of motions in which the kinematic probe (`amd_core.evaluation.probe`: travel, "
+                "turning, which hand is up, side-to-side wrist swings, bowing) sees the action class of the "
+                "clip whose caption made them, over every run (samples in brackets). Unlike R-precision it "
+                "tells left from right and a wave from a raised hand; clips whose content has no probe class "
+                "are left out.\n")
+            parts.append(table)
     if results.compound is not None:
         c = results.compound
         parts.append("## Compound motion (the paper's Table 5 protocol)\n")
@@ -252,6 +295,12 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
         plot_seam_jerk(c, folder / "seam_jerk.png")
         plot_compound_metrics(c, folder / "compound_metrics.png")
         parts.append("\n![Jerk around the seam](seam_jerk.png)\n\n![FID and seam jerk per mode](compound_metrics.png)\n")
+    if results.adherence is not None:
+        from amd_core.evaluation.adherence import adherence_summary, adherence_tables
+
+        parts.append("## Prompt adherence (paraphrased prompts, judged by the kinematic probe)\n")
+        parts.append(adherence_summary(results.adherence) + "\n")
+        parts.append(adherence_tables(results.adherence))
     if results.duration_cv is not None or results.duration_shipped is not None:
         parts.append("## Duration predictor (the paper's Sec. 4.2)\n")
         parts.append("Density estimate over 41 length classes (40..200 frames); captions of one clip stay in one fold.\n")

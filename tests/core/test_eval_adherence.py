@@ -79,15 +79,33 @@ def test_takes_distance_ignores_where_the_pelvis_is():
 
 def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, one_torch_thread):
     out = tmp_path / "adherence.json"
-    code = _bench().main(["--steps", "2", "--seeds", "2", "--segments", "6", "--quiet", "--json", str(out),
+    code = _bench().main(["--steps", "2", "--seeds", "1", "--segments", "6", "--quiet", "--json", str(out),
                           "--option", "seam=inertialize"])
     assert code == 0
     text = capsys.readouterr().out
     assert "| action class | alone |" in text and "| wave_both_hands |" in text
     assert "hand side (left / right / both)" in text and "wave vs raise" in text and "takes:" in text
     saved = json.loads(out.read_text())
-    assert len(saved["alone"]) == 2 * sum(len(v) for v in load_prompts().values())
+    assert len(saved["alone"]) == sum(len(v) for v in load_prompts().values())
     assert len(saved["timeline"]) == 6 and len(saved["takes_timeline_cm"]) == 6
     assert saved["info"]["steps"] == 2
     with pytest.raises(SystemExit, match="NAME=VALUE"):
         _bench().generator_options(["no_such_option=1"])
+
+
+def test_amd_eval_runs_the_adherence_part_into_its_report_without_a_dataset(tmp_path, capsys, one_torch_thread):
+    from amd_core.cli import main as amd
+
+    prompts = tmp_path / "prompts.json"
+    prompts.write_text(json.dumps({"classes": {"walk": ["a man strolls forward at an easy pace"],
+                                               "bow": ["a woman gives a courteous bow"],
+                                               "wave_right_hand": ["a person waves hello using the right hand"]}}))
+    code = amd(["eval", "--only", "adherence", "--steps", "2", "--adherence-seeds", "2", "--adherence-segments", "7",
+                "--adherence-prompts", str(prompts), "--report", str(tmp_path / "report")])
+    assert code == 0
+    assert "| wave_right_hand |" in capsys.readouterr().out
+    text = (tmp_path / "report" / "README.md").read_text()
+    assert "## Prompt adherence" in text and "| action class | alone |" in text and "takes:" in text
+    saved = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert len(saved["adherence"]["alone"]) == 6 and len(saved["adherence"]["timeline"]) == 7
+    assert saved["adherence"]["transitions_covered"] == saved["adherence"]["transitions_required"] == 6

@@ -11,7 +11,8 @@ import torch
 
 from amd_core.data.build import build_dataset
 from amd_core.errors import AmdError, InvalidInputError
-from amd_core.evaluation.dataset import crop_window, load_pairs, load_split
+from amd_core.data.mirror import mirror_label
+from amd_core.evaluation.dataset import clip_label, crop_window, load_pairs, load_split
 from amd_core.evaluation.duration_cv import cross_validated_duration, duration_samples
 from amd_core.evaluation.evaluator_model import Evaluator, EvaluatorConfig
 from amd_core.evaluation.train_evaluator import EvaluatorTraining, _validation_top3, retrieval_accuracy, train_evaluator
@@ -66,7 +67,9 @@ def test_pairs_are_consecutive_rows_with_each_clips_action(folder):
         np.testing.assert_array_equal(pair.features[pair.previous.frames :], raw[end : end + pair.current.frames])
         if pair.kind == "transition":
             first, second = motion.split("__")
-            assert pair.previous.label in first and pair.current.label in second
+            # Each segment has its own clip's action (a mirror image the other side's).
+            assert pair.previous.label == clip_label(first) and pair.current.label == clip_label(second)
+            assert pair.previous.label in (first if not first.startswith("mirror-") else mirror_label(first))
 
 
 def test_a_folder_that_is_no_dataset_is_refused(tmp_path, folder):

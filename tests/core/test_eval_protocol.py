@@ -23,7 +23,15 @@ from amd_core.evaluation.compound import CompoundSettings, evaluate_compound, us
 from amd_core.evaluation.dataset import load_pairs, load_split
 from amd_core.evaluation.evaluator_model import load_evaluator
 from amd_core.evaluation.pipeline import bundled_evaluator_dir
-from amd_core.evaluation.protocol import EmbeddingSpace, ProtocolSettings, evaluate_single_segments
+from amd_core.errors import InvalidInputError
+from amd_core.evaluation.dataset import clip_label
+from amd_core.evaluation.protocol import (
+    EmbeddingSpace,
+    ProtocolSettings,
+    evaluate_single_segments,
+    source_of,
+    split_halves,
+)
 from amd_core.evaluation.report import EvaluationResults, write_report
 from amd_core.evaluation.sampling import SamplingSettings, generate_segments
 from amd_core.normalizer import Normalizer
@@ -83,15 +91,43 @@ def test_real_motion_beats_an_untrained_model_on_every_metric(single, clips):
     truth, model = single
     assert truth.metrics["r_precision_top3"].mean > 0.7
     assert model.metrics["r_precision_top3"].mean < truth.metrics["r_precision_top3"].mean - 0.3
-    # Real motion against the real reference: FID near zero; noise far from it.
-    assert truth.metrics["fid"].mean < 0.05
+    # Real motion of one half against the other half's: a floor above zero (two disjoint sets
+    # of real motion differ), and noise far above it.
+    assert 0.005 < truth.metrics["fid"].mean < 0.3
     assert model.metrics["fid"].mean > 10 * truth.metrics["fid"].mean
     assert model.metrics["mm_dist"].mean > truth.metrics["mm_dist"].mean
     assert truth.metrics["fid"].runs == 2 and model.metrics["multimodality"].runs == 1
     assert "multimodality" not in truth.metrics   # one take per caption: nothing to compare
-    # Per-label R-precision covers the clips' actions.
-    assert set(truth.per_label_top3) == {c.label for c in clips}
+    # Per-label R-precision covers the actions with clips in both halves (a label of one captured
+    # clip is scored only in the runs that put it in the scored half).
+    sources = {}
+    for clip in clips:
+        sources.setdefault(clip.label, set()).add(clip.name.removeprefix("mirror-"))
+    assert {label for label, names in sources.items() if label and len(names) > 1} <= set(truth.per_label_top3)
+    assert set(truth.per_label_top3) <= {c.label for c in clips}
     assert np.mean(list(truth.per_label_top3.values())) > 0.6
+    # The kinematic probe sees the real clips' actions, sides and gestures, and none in noise.
+    assert truth.probe.groups["action class"][0] >= 0.9 * truth.probe.groups["action class"][1]
+    for group in ("hand side (left / right / both)", "wave vs raise"):
+        right, total = truth.probe.groups[group]
+        assert total > 0 and right >= 0.9 * total
+    assert model.probe.groups["action class"][0] < 0.5 * model.probe.groups["action class"][1]
+    assert {"wave_left_hand", "wave_right_hand", "turn_left", "walk"} <= set(truth.probe.classes)
+
+
+def test_the_real_floor_compares_two_disjoint_halves_of_the_clips(clips):
+    first, second = split_halves(clips, np.random.default_rng(0))
+    assert sorted(first + second) == list(range(len(clips))) and not set(first) & set(second)
+    names = [{source_of(clips[i].name) for i in half} for half in (first, second)]
+    assert not names[0] & names[1]        # a clip and its mirror image stay in one half
+    assert source_of("mirror-dataset-2_walk_normal_001@0-80") == "dataset-2_walk_normal_001"
+    for label in {c.label for c in clips if c.label}:
+        counts = [len({n for n in half if clip_label(n) == label}) for half in names]
+        assert abs(counts[0] - counts[1]) <= 1, label     # every action divided evenly
+    again = split_halves(clips, np.random.default_rng(1))
+    assert again != (first, second)       # a fresh split each run
+    with pytest.raises(InvalidInputError, match="cannot be split"):
+        split_halves(clips[:1], np.random.default_rng(0))
 
 
 def test_compound_comparison_flags_the_jerky_seams_of_noise(checkpoint, space, folder):
@@ -116,10 +152,13 @@ def test_report_writes_tables_plots_and_numbers(tmp_path, single):
     truth, model = single
     assert "| **Real motion** |" in text and "| untrained |" in text
     assert truth.metrics["r_precision_top3"].format() in text
+    assert "two disjoint halves" in text
+    assert "| Probe label | Real motion | untrained |" in text and "| **wave vs raise** |" in text
     image = Image.open(tmp_path / "report" / "per_label_r_precision.png")
     assert image.size[0] > 300 and image.size[1] > 200
     saved = json.loads((tmp_path / "report" / "results.json").read_text())
     assert saved["single"][1]["metrics"]["fid"]["mean"] == pytest.approx(model.metrics["fid"].mean)
+    assert saved["single"][0]["probe"]["groups"]["action class"] == list(truth.probe.groups["action class"])
 
 
 def test_amd_eval_command_writes_a_report_and_refuses_missing_data(tmp_path, folder, checkpoint, capsys):
