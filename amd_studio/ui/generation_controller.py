@@ -224,7 +224,11 @@ class GenerationController(QObject):
         on_its_past = self._generated_on_its_past(index, segment_id)
         requested = timeline[index].frames
         inputs_kept = timeline[index].prompt == result.prompt and requested in (None, result.frames)
-        take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
+        try:
+            take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
+        except InvalidInputError as error:  # NaN: never kept, never shown, never saved
+            self._on_failed(segment_id, str(error))
+            return
         regenerated = result.seed != timeline[index].seed
         verb = "Regenerate" if regenerated else "Generate"
         self.editor.add_take(index, take, f"{verb} segment {index + 1}")

@@ -95,3 +95,27 @@ def test_model_loading_is_reported_from_the_gui_thread(make_studio, qtbot, loade
     qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
     assert ("Loading the model…", True) in seen
     assert all(on_gui_thread for _, on_gui_thread in seen), seen
+
+
+class NaNResults:
+    """A generator whose finished segments hold NaN (its own checks let them through)."""
+
+    steps = 1
+
+    def generate_segment(self, request, previous, index):
+        from amd_core.generation.requests import SegmentResult
+
+        features = np.full((request.frames, 263), np.nan, np.float32)
+        yield SegmentResult(index, request.prompt, request.seed, request.frames, features)
+
+
+def test_a_finished_segment_holding_nan_fails_instead_of_becoming_a_take(make_studio, qtbot):
+    from amd_studio.ui.worker import LoadedModel
+
+    holder = GeneratorHolder(lambda: LoadedModel(NaNResults(), "nan", "0" * 64, "nan"))
+    window = make_studio(first_with_two_takes(), holder=holder)
+    window.generation.generate_from(1)
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=GENERATION_TIMEOUT_MS)
+    segment = window.editor.timeline[1]
+    assert segment.status.state is SegmentState.FAILED and "NaN" in segment.status.reason
+    assert not segment.takes and window.errors and "Segment 2 failed" in window.errors[-1]
