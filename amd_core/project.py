@@ -91,7 +91,7 @@ def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) ->
     document: dict[str, Any] = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
-        "settings": {"fps": settings.fps, "audio": settings.audio},
+        "settings": {"fps": settings.fps, "audio": settings.audio, "foot_lock": settings.foot_lock},
         "checkpoint": {"name": settings.model, "hash": settings.model_hash},
         "segments": [segment_to_json(segment) for segment in timeline.segments],
     }
@@ -254,6 +254,7 @@ def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None
         model=reader.get(checkpoint, "name", str, "checkpoint", default=Settings().model),
         model_hash=reader.get(checkpoint, "hash", str, "checkpoint", default=""),
         audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
+        foot_lock=reader.get(settings_raw, "foot_lock", bool, "settings", default=True),
     )
     segments: list[Segment] = []
     changed: list[int] = []

@@ -163,6 +163,8 @@ class Settings:
     model_hash: str = ""
     # The audio track: path of the song that starts with the timeline (None: no song).
     audio: str | None = None
+    # Feet pinned while they touch the floor, in the viewport and in every export.
+    foot_lock: bool = True
 
 
 @dataclass(frozen=True)
@@ -403,6 +405,10 @@ class Timeline:
         segment = self[index]
         if bool(follow) != segment.follow_music:
             self._edit_inputs(index, segment.replace(follow_music=bool(follow)))
+
+    def set_foot_lock(self, on: bool) -> None:
+        """Pin the feet on contact (the motion every view and export shows), or show them as made."""
+        self.set_settings(dataclasses.replace(self._settings, foot_lock=bool(on)))
 
     def set_audio(self, path: str | None) -> None:
         """Put a song on the audio track (None removes it); segments following music go stale."""

@@ -52,6 +52,12 @@ class RigidMotion:
                                              np.asarray(self.local_rotations, dtype=np.float64),
                                              np.asarray(self.root_positions, dtype=np.float64)))
 
+    def select(self, frames) -> "RigidMotion":
+        """The motion at some of its frames: a slice, or an index or boolean array."""
+        index = np.arange(self.frames)[frames]
+        return RigidMotion(self.names, self.parents, self.offsets, np.asarray(self.local_rotations)[index],
+                           np.asarray(self.root_positions)[index], fps=self.fps)
+
     def bone_lengths(self) -> np.ndarray:
         """Length of the bone ending at each non-root joint (J-1,): the same in every frame."""
         return np.linalg.norm(np.asarray(self.offsets)[1:], axis=-1)
