@@ -9,12 +9,16 @@ With --music the song's excerpt is cut into segments of about 6 s, each conditio
 music under it (and on the prompts, when given: one for all or one per segment).
 
 Outputs by suffix:
-  .bvh      BVH of the --rig skeleton (default SMPL-22), centimetres unless --units, 20 fps unless --fps
+  .bvh      BVH of the --rig skeleton (default SMPL-22), metres unless --units, 20 fps unless --fps
   .glb      glTF 2.0: the --rig skeleton as an animated skin (metres), 20 fps unless --fps
   .fbx      the .glb converted by Blender's FBX exporter (needs Blender installed)
-  .npy      the stitched joints (N, 22, 3) in metres, Y up, 20 fps (as MDM and T2M-GPT
-            write them; `amd convert` reads it), plus the 263-d features (N, 263),
-            denormalised, in FILE_features.npy beside it
+  .npy      the joints (N, 22, 3) in metres, Y up, 20 fps (as MDM and T2M-GPT write them;
+            `amd convert` reads it), plus the 263-d features (N, 263), denormalised, in
+            FILE_features.npy beside it
+
+Every output holds one motion, the one the studio shows: the model's joints solved onto the
+target skeleton's fixed bones (amd_core.pose), feet pinned while they touch the floor unless
+--no-foot-lock.
   .amdproj  a project with one segment per prompt, each holding its motion as a take
 """
 
@@ -65,10 +69,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="sampling precision: auto takes bfloat16 where the hardware runs it natively "
                              "(about twice as fast, motion within a few percent), else fp32")
     parser.add_argument("--fps", type=int, default=20, help="BVH frame rate (20, 30 or 60)")
-    parser.add_argument("--units", choices=("cm", "m", "mm"), default="cm", help="BVH units (default cm)")
+    parser.add_argument("--units", choices=("cm", "m", "mm"), default="m",
+                        help="BVH units (default m, what Blender's importer expects)")
     parser.add_argument("--rig", choices=RIGS, default="smpl",
                         help="skeleton profile of a .bvh/.glb/.fbx output (default smpl; mixamo, unreal, rokoko, ...)")
-    parser.add_argument("--foot-lock", action="store_true", help="pin the feet while they touch the floor")
+    parser.add_argument("--foot-lock", action=argparse.BooleanOptionalAction, default=True,
+                        help="pin the feet while they touch the floor (default on; --no-foot-lock shows them as made)")
+    parser.add_argument("--to", nargs="+", default=None, metavar="X,Z[,DEG]|-",
+                        help="end mark of each segment on the floor, in metres in the motion's world (it starts at "
+                             "the origin facing +Z, +X on the dancer's left), optionally the facing at the end in "
+                             "degrees (0 = +Z, 90 = +X); '-' for none; one value per prompt")
     parser.add_argument("--music", type=Path, default=None, metavar="SONG",
                         help="dance to this song (WAV, FLAC, OGG or MP3) with a music model such as --model dance")
     parser.add_argument("--start", type=float, default=0.0, help="with --music: where the excerpt starts, seconds")
@@ -96,14 +106,19 @@ def parse_frames(values: list[str], count: int) -> list[int | None]:
 
 
 def _write(path: Path, results, stitched, checkpoint, args) -> None:
+    from amd_core.pose.pipeline import posed_motion
+
     suffix = path.suffix.lower()
+    foot_lock = getattr(args, "foot_lock", True)
+    if suffix in (".bvh", ".glb", ".fbx", ".npy"):  # the motion the studio would show for these takes
+        posed = posed_motion(stitched.joints, stitched.features, stitched.seam_frames, foot_lock=foot_lock)
     if suffix in (".bvh", ".glb", ".fbx"):
         from amd_core.export import export_motion
 
-        export_motion(path, stitched.joints, rig=getattr(args, "rig", "smpl"), fps=args.fps, units=args.units,
-                      foot_lock=getattr(args, "foot_lock", False), features=stitched.features)
+        export_motion(path, posed.motion, rig=getattr(args, "rig", "smpl"), fps=args.fps, units=args.units,
+                      foot_lock=foot_lock, features=stitched.features)
     elif suffix == ".npy":
-        np.save(path, stitched.joints.astype(np.float32))
+        np.save(path, posed.joints().astype(np.float32))
         np.save(path.with_name(path.stem + "_features.npy"), stitched.features.astype(np.float32))
     else:
         from amd_core.project import save_project
@@ -119,7 +134,8 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
             for r, frames in zip(results, parse_frames(args.frames, len(results)))
         ]
         settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
-                            audio=str(Path(music).resolve()) if music is not None and not args.start else None)
+                            audio=str(Path(music).resolve()) if music is not None and not args.start else None,
+                            foot_lock=foot_lock)
         save_project(path, Timeline(segments, settings))
 
 
@@ -134,6 +150,17 @@ def sampling_dtype(precision: str):
     from amd_core.diffusion.sampler import preferred_dtype
 
     return preferred_dtype("cpu")
+
+
+def parse_marks(values: list[str] | None, count: int) -> list:
+    """`--to` as one entry per prompt: an amd_core.stage.Mark, or None."""
+    from amd_core.stage import Mark
+
+    if values is None:
+        return [None] * count
+    if len(values) != count:
+        raise InvalidInputError(f"--to takes one mark per prompt ({count}), '-' for none; got {len(values)}")
+    return [Mark.parse(value) for value in values]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -169,7 +196,11 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError("give at least one prompt, or a song with --music SONG")
     else:
         frames = parse_frames(args.frames, len(args.prompts))
-        requests = [SegmentRequest(p, f, args.seed + i) for i, (p, f) in enumerate(zip(args.prompts, frames))]
+        marks = parse_marks(args.to, len(args.prompts))
+        if args.to is not None and args.mode != "amd":
+            raise InvalidInputError(f"--to steers the AMD model itself; the {args.mode} baseline cannot follow marks")
+        requests = [SegmentRequest(p, f, args.seed + i, mark=m)
+                    for i, (p, f, m) in enumerate(zip(args.prompts, frames, marks))]
 
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(
@@ -189,6 +220,13 @@ def run(args: argparse.Namespace) -> int:
                 bar.update(1)
                 bar.set_postfix(segment=item.segment_index + 1)
     stitched = stitch(results)
+    for result in results:
+        stage = result.extra.get("stage")
+        if stage is not None:
+            facing = f", facing off by {stage['facing_error_degrees']:.0f} degrees" if "facing_error_degrees" in stage else ""
+            print(f"segment {result.segment_index + 1}: ends {stage['end_error']:.2f} m from its mark{facing}")
+            if "message" in stage:
+                print(f"warning: segment {result.segment_index + 1}: {stage['message']}")
     _write(args.out, results, stitched, checkpoint, args)
     print(f"wrote {args.out}: {len(results)} segment(s), {stitched.frames} frames "
           f"({stitched.frames / 20:.1f} s) with {checkpoint.name}")

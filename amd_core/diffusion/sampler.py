@@ -11,6 +11,8 @@ Samplers (over `steps` evenly spaced timesteps of the schedule, T-1 first):
           timestep with fresh noise (q_sample); the last step only denoises.
   "ddim"  DDIM with `eta` (0: deterministic given the initial noise; 1: DDPM-like noise).
 Classifier-free guidance as Eq. 14 with weight `guidance` (one forward of batch 2B).
+A `correction` (x0 -> x0) edits every estimate before it is re-noised: guidance of the root
+trajectory toward a mark (`amd_core.generation.marks`) steers the whole motion that way.
 Inpainting (`Inpaint(mask, values)`): known entries are held at their values in every x0
 estimate and re-noised to the current timestep in the noisy motion, so the output keeps them
 exactly (the Fill baseline of Sec. 4.3 refills a window with the rest held fixed).
@@ -28,7 +30,7 @@ import contextlib
 import copy
 import math
 from dataclasses import dataclass
-from typing import Iterator
+from typing import Callable, Iterator
 
 import torch
 from torch import nn
@@ -129,6 +131,7 @@ class _Plan:
     generator: torch.Generator | None
     known: torch.Tensor | None         # (B, F, C) bool, inpainted entries
     known_values: torch.Tensor | None  # (B, F, C) float32
+    correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
 
 
 def sample_progressive(
@@ -146,6 +149,7 @@ def sample_progressive(
     dtype: torch.dtype | None = None,
     noise: torch.Tensor | None = None,
     guidance_mode: str = DEFAULT_GUIDANCE_MODE,
+    correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
@@ -177,7 +181,7 @@ def sample_progressive(
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
-                 generator, known, known_values)
+                 generator, known, known_values, correction)
     return _loop(plan, noise.to(torch.float32))
 
 
@@ -198,6 +202,8 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
             with _autocast(device, plan.dtype):
                 x0 = guided(x, t_batch)
             x0 = x0.float() * valid
+            if plan.correction is not None:
+                x0 = plan.correction(x0) * valid
             if plan.known is not None:
                 x0 = torch.where(plan.known, plan.known_values, x0)
             if t_next is not None:
@@ -244,11 +250,12 @@ def sample(
     dtype: torch.dtype | None = None,
     noise: torch.Tensor | None = None,
     guidance_mode: str = DEFAULT_GUIDANCE_MODE,
+    correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> torch.Tensor:
     """Run `sample_progressive` to the end and return the final x0 (B, F, 263)."""
     last = None
     for last in sample_progressive(model, cond, frames, steps, guidance, sampler, generator, inpaint,
                                    schedule=schedule, eta=eta, dtype=dtype, noise=noise,
-                                   guidance_mode=guidance_mode):
+                                   guidance_mode=guidance_mode, correction=correction):
         pass
     return last.x0

@@ -200,13 +200,14 @@ class Generator:
         seed: int,
         segment_index: int,
         inpaint: Inpaint | None = None,
+        correction=None,
     ) -> Iterator[Progress | np.ndarray]:
         """Progress per step, then the final features (F, 263) denormalised."""
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
         last = None
         for last in sample_progressive(
             self.model, cond, cond.frames, self.steps, self.guidance, self.sampler, generator,
-            inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode,
+            inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -217,9 +218,15 @@ class Generator:
         yield self._denormalised(last.x0[0])
 
     def generate_segment(
-        self, request: SegmentRequest, previous: SegmentResult | None = None, index: int = 0
+        self, request: SegmentRequest, previous: SegmentResult | None = None, index: int = 0,
+        before: np.ndarray | None = None,
     ) -> Iterator[GenerationItem]:
-        """Progress for every sampling step, then the SegmentResult."""
+        """Progress for every sampling step, then the SegmentResult.
+
+        `before` (N, 4) holds the root channels of every earlier frame of the timeline, which
+        places the segment on the floor for its mark or path (default: `previous` alone, or
+        the origin for a first segment).
+        """
         duration = None
         frames = request.frames
         if frames is None:
@@ -227,11 +234,13 @@ class Generator:
             frames = duration.frames
         self._check_frames(frames)
         joined = previous is not None and self.past_frames > 0
+        guidance = self._root_guidance(request, frames, previous, before)
+        correction = guidance.correct if guidance is not None else None
         if joined and self.seam == "prefix":
-            stream = self._sample_with_prefix(request, frames, previous, index)
+            stream = self._sample_with_prefix(request, frames, previous, index, correction)
         else:
             cond = self.condition(request.prompt, frames, previous, request.music)
-            stream = self.sample_features(cond, request.seed, index)
+            stream = self.sample_features(cond, request.seed, index, correction=correction)
         blend = joined and self.seam == "inertialize"
         for item in stream:
             if isinstance(item, Progress):
@@ -242,11 +251,26 @@ class Generator:
             else:
                 if blend:
                     item = inertialize(previous.features, item, self.seam_frames)
-                yield SegmentResult(index, request.prompt, request.seed, frames, item, duration,
-                                    extra={"seam": self.seam if joined else "none"})
+                extra = {"seam": self.seam if joined else "none"}
+                if guidance is not None:
+                    item = guidance.finish(item)
+                    extra["stage"] = guidance.report(item)
+                yield SegmentResult(index, request.prompt, request.seed, frames, item, duration, extra=extra)
+
+    def _root_guidance(self, request: SegmentRequest, frames: int, previous: SegmentResult | None,
+                       before: np.ndarray | None):
+        if request.mark is None and request.path is None:
+            return None
+        from amd_core.generation.root_guidance import RootGuidance
+        from amd_core.stage import smooth_path
+
+        if before is None:
+            before = previous.features[:, :4] if previous is not None else np.zeros((0, 4))
+        path = smooth_path(request.path) if request.path is not None else None
+        return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path)
 
     def _sample_with_prefix(self, request: SegmentRequest, frames: int, previous: SegmentResult,
-                            index: int) -> Iterator[Progress | np.ndarray]:
+                            index: int, correction=None) -> Iterator[Progress | np.ndarray]:
         """The "prefix" seam: sample prefix + segment with the prefix held, then cut the prefix off."""
         past, prefix = prefix_split(previous.features, self.past_frames, self.seam_frames)
         rows = len(prefix)
@@ -261,7 +285,10 @@ class Generator:
         values[0, :rows] = self.normalizer.normalize(torch.from_numpy(np.asarray(prefix, dtype=np.float32))).to(self.device)
         mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)
         mask[0, :rows] = True
-        for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values)):
+        if correction is not None:  # the guidance plans the segment, not its prefix
+            plan = correction
+            correction = lambda x0: torch.cat([x0[:, :rows], plan(x0[:, rows:])], dim=1)  # noqa: E731
+        for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction):
             if isinstance(item, Progress):
                 yield Progress(item.segment_index, item.step, item.total_steps, item.t, item.preview_features[rows:])
             else:
@@ -284,10 +311,14 @@ class Generator:
                 f"as `held`, got {len(held)}"
             )
         previous = held[start - 1] if start > 0 else None
+        # Root channels of every frame so far: where each segment starts on the floor.
+        before = [np.asarray(r.features[:, :4], dtype=np.float64) for r in held[:start]]
         for index in range(start, len(requests)):
-            for item in self.generate_segment(requests[index], previous, index):
+            rows = np.concatenate(before) if before else np.zeros((0, 4))
+            for item in self.generate_segment(requests[index], previous, index, before=rows):
                 if isinstance(item, SegmentResult):
                     previous = item
+                    before.append(np.asarray(item.features[:, :4], dtype=np.float64))
                 yield item
 
     def generate_dance(self, song: Any, start: float = 0.0, seconds: float | None = None,

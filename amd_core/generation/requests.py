@@ -12,6 +12,7 @@ import numpy as np
 
 from amd_core.duration import DurationEstimate
 from amd_core.errors import InvalidInputError
+from amd_core.stage import Mark
 
 MIN_FRAMES = 40
 MAX_FRAMES = 196
@@ -52,6 +53,8 @@ class SegmentRequest:
     frames: int | None = None
     seed: int = 0
     music: np.ndarray | None = field(default=None, compare=False, repr=False)
+    mark: Mark | None = None  # where the segment should end on the floor (amd_core.stage)
+    path: tuple[tuple[float, float], ...] | None = None  # floor points the root should pass through
 
     def __post_init__(self) -> None:
         if self.music is not None:
@@ -76,6 +79,13 @@ class SegmentRequest:
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise InvalidInputError(f"the seed must be a whole number >= 0, got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))
+        if self.mark is not None and not isinstance(self.mark, Mark):
+            raise InvalidInputError(f"a segment's mark must be an amd_core.stage.Mark, got {self.mark!r}")
+        if self.path is not None:
+            points = np.asarray(self.path, dtype=np.float64)
+            if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2 or not np.isfinite(points).all():
+                raise InvalidInputError("a segment's floor path needs at least two (x, z) points in metres")
+            object.__setattr__(self, "path", tuple((float(x), float(z)) for x, z in points))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,195 @@
+"""Guiding a segment's root toward its mark or along its path (`amd_core.stage`) while denoising.
+
+At every sampling step the root path of the current estimate x0 is integrated from its 263-d
+root channels, after everything that came before it in the timeline, and re-planned:
+
+* **mark**: the offset between where the estimate ends and the mark is spread over the
+  segment along a smoothstep, so the model's own path shape and speed profile are kept and
+  bent toward the mark; the body turns with its direction of travel (as much as it is
+  travelling), and a facing asked for at the end is eased in over the segment's second half;
+* **path**: the root follows the smooth floor curve at the model's own pace (the share of its
+  own travelled distance gives the share of the path), and faces along it.
+
+The re-planned root is written back into the root channels (angular velocity, planar velocity
+in the root's frame), so the network's next step re-draws the body around it and the last
+estimate ends on the mark. Nothing changes over the first `FADE_IN_FRAMES`, so the seam with
+the previous segment is left alone. A mark farther than the segment can travel at
+`MAX_SPEED` is replaced by the reachable point on the way to it, and the result says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from scipy.ndimage import gaussian_filter1d
+
+from amd_core.errors import InvalidInputError
+from amd_core.features import root_trajectory
+from amd_core.normalizer import Normalizer
+from amd_core.rotations import qrot, yaw_quaternion
+from amd_core.stage import Mark
+
+FPS = 20
+MAX_SPEED = 3.0          # m/s, a brisk run: farther marks are clipped to what this reaches
+FADE_IN_FRAMES = 10      # frames at the start of a segment the guidance never moves
+TRAVELLING = 0.02        # metres per frame (0.4 m/s) from which the body fully turns with its path
+TURN_SMOOTHING = 3.0     # frames (Gaussian sigma) over which heading changes are smoothed
+
+
+def _padded(root_rows: np.ndarray) -> np.ndarray:
+    """Root channels (..., 4) widened to 263-d rows, for root_trajectory."""
+    return np.concatenate([root_rows, np.zeros(root_rows.shape[:-1] + (259,))], axis=-1)
+
+
+def _wrap(angle):
+    return np.arctan2(np.sin(angle), np.cos(angle))
+
+
+def _smoothstep(s: np.ndarray) -> np.ndarray:
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def _direction(step: np.ndarray) -> np.ndarray:
+    """Heading angle of planar steps (..., 2) = (dx, dz): 0 along +Z, growing toward +X."""
+    return np.arctan2(step[..., 0], step[..., 1])
+
+
+class RootGuidance:
+    """Re-plans the root channels of x0 estimates (normalised, (1, F, 263)) toward a mark or along a path."""
+
+    def __init__(self, before: np.ndarray, normalizer: Normalizer, frames: int,
+                 mark: Mark | None = None, path: np.ndarray | None = None):
+        if mark is None and path is None:
+            raise InvalidInputError("root guidance needs a mark or a path")
+        if frames <= FADE_IN_FRAMES + 2:
+            raise InvalidInputError(f"a guided segment needs more than {FADE_IN_FRAMES + 2} frames, got {frames}")
+        self.before = np.asarray(before, dtype=np.float64).reshape(-1, 4)
+        self.mean = np.asarray(normalizer.mean[:4], dtype=np.float64)
+        self.std = np.asarray(normalizer.std[:4], dtype=np.float64)
+        self.frames = frames
+        self.mark = mark
+        self.start = self._start()
+        self.path = None if path is None else self._path_from_start(np.asarray(path, dtype=np.float64))
+        end = self.path[-1] if self.path is not None else np.array([mark.x, mark.z], dtype=np.float64)
+        self.goal, self.reachable = self._reachable(end)
+
+    # -- the segment's place on the floor ----------------------------------------------------
+
+    def _start(self) -> np.ndarray:
+        """Where the segment's first frame stands (x, z)."""
+        if len(self.before) == 0:
+            return np.zeros(2)
+        _, position = root_trajectory(_padded(np.concatenate([self.before, np.zeros((1, 4))])))
+        return position[-1, [0, 2]]
+
+    def _path_from_start(self, path: np.ndarray) -> np.ndarray:
+        # A path drawn from somewhere else is joined from where the dancer stands.
+        if np.linalg.norm(path[0] - self.start) > 0.05:
+            path = np.concatenate([self.start[None], path])
+        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=-1))])
+        return np.stack([np.interp(np.linspace(0, lengths[-1], 200), lengths, path[:, i]) for i in range(2)], -1)
+
+    def _reachable(self, end: np.ndarray) -> tuple[np.ndarray, bool]:
+        reach = MAX_SPEED * (self.frames - FADE_IN_FRAMES) / FPS
+        if self.path is not None:
+            length = float(np.linalg.norm(np.diff(self.path, axis=0), axis=-1).sum())
+            if length > reach:  # only the part of the path the segment can cover
+                keep = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.path, axis=0), axis=-1))]) <= reach
+                self.path = self.path[keep]
+                return self.path[-1], False
+            return end, True
+        offset = end - self.start
+        distance = float(np.linalg.norm(offset))
+        if distance <= reach:
+            return end, True
+        return self.start + offset * (reach / distance), False
+
+    def trajectory(self, root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Planar positions (F, 2) and headings (F,) of root channels (F, 4) (denormalised) after `before`."""
+        rows = np.concatenate([self.before, root])
+        _, position = root_trajectory(_padded(rows))
+        angle = np.cumsum(np.concatenate([[0.0], rows[:-1, 0]]))
+        return position[-len(root):][:, [0, 2]], -2.0 * angle[-len(root):]
+
+    # -- re-planning ------------------------------------------------------------------------------
+
+    def replan(self, root: np.ndarray) -> np.ndarray:
+        """Root channels (F, 4), denormalised, re-planned toward the target."""
+        frames = len(root)
+        position, heading = self.trajectory(root)
+        k = np.arange(frames)
+        fade = np.clip((k - FADE_IN_FRAMES) / max(frames - 1 - FADE_IN_FRAMES, 1), 0.0, 1.0)
+        if self.path is not None:
+            planned = self._along_path(position)
+        else:
+            planned = position + _smoothstep(fade)[:, None] * (self.goal - position[-1])
+        # Turn the body with its change of travel direction, as far as it is travelling.
+        steps, new_steps = np.diff(position, axis=0), np.diff(planned, axis=0)
+        turn = np.zeros(frames)
+        moving = np.clip(np.linalg.norm(new_steps, axis=-1) / TRAVELLING, 0.0, 1.0)
+        still = np.linalg.norm(steps, axis=-1) < 1e-4  # the model stood still: turn toward the new way
+        own = np.where(still, heading[1:], _direction(steps))
+        turn[1:] = moving * _wrap(_direction(new_steps) - own)
+        turn = gaussian_filter1d(np.unwrap(turn), TURN_SMOOTHING, mode="nearest")
+        turn *= np.clip(k / FADE_IN_FRAMES, 0.0, 1.0) * (k >= FADE_IN_FRAMES // 2)
+        new_heading = heading + turn
+        if self.mark is not None and self.mark.facing is not None:
+            late = _smoothstep((k - frames / 2) / (frames / 2 - 1))
+            new_heading = new_heading + late * _wrap(self.mark.facing - new_heading[-1])
+        return self._channels(root, planned, new_heading)
+
+    def _along_path(self, position: np.ndarray) -> np.ndarray:
+        travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(position, axis=0), axis=-1))])
+        share = travelled / travelled[-1] if travelled[-1] > 0.05 else np.linspace(0.0, 1.0, len(position))
+        lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.path, axis=0), axis=-1))])
+        wanted = share * lengths[-1]
+        on_path = np.stack([np.interp(wanted, lengths, self.path[:, i]) for i in range(2)], -1)
+        blend = np.clip(np.arange(len(position)) / FADE_IN_FRAMES, 0.0, 1.0)[:, None]
+        return position * (1 - blend) + on_path * blend
+
+    @staticmethod
+    def _channels(root: np.ndarray, planned: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """Root channels whose integration gives `planned` positions and `heading` (frames 1.. of the segment)."""
+        out = root.copy()
+        out[:-1, 0] = -(heading[1:] - heading[:-1]) / 2.0
+        step = np.zeros((len(planned) - 1, 3))
+        step[:, [0, 2]] = np.diff(planned, axis=0)
+        # Row k's planar velocity, turned by frame k+1's root rotation, is the step into frame k+1.
+        local = qrot(yaw_quaternion(-heading[1:]), step)
+        out[:-1, 1], out[:-1, 2] = local[:, 0], local[:, 2]
+        return out
+
+    # -- the sampler's hooks ----------------------------------------------------------------------
+
+    def correct(self, x0: torch.Tensor) -> torch.Tensor:
+        """x0 (1, F, 263) normalised, with its root channels re-planned."""
+        root = x0[0, :, :4].double().cpu().numpy() * self.std + self.mean
+        corrected = x0.clone()
+        corrected[0, :, :4] = torch.from_numpy((self.replan(root) - self.mean) / self.std).to(x0)
+        return corrected
+
+    def finish(self, features: np.ndarray) -> np.ndarray:
+        """The final features (F, 263), denormalised, re-planned once more (after the seam blend)."""
+        out = np.array(features, dtype=np.float32, copy=True)
+        out[:, :4] = self.replan(out[:, :4].astype(np.float64))
+        return out
+
+    def report(self, features: np.ndarray) -> dict:
+        """How close the motion came: end-point error (m), facing error (degrees), path deviation (m)."""
+        position, heading = self.trajectory(np.asarray(features[:, :4], dtype=np.float64))
+        result: dict = {"reachable": self.reachable}
+        target = self.path[-1] if self.path is not None else np.array([self.mark.x, self.mark.z])
+        result["end_error"] = float(np.linalg.norm(position[-1] - target))
+        if self.mark is not None and self.mark.facing is not None:
+            result["facing_error_degrees"] = float(abs(math.degrees(_wrap(heading[-1] - self.mark.facing))))
+        if self.path is not None:
+            distance = np.linalg.norm(position[:, None, :] - self.path[None, :, :], axis=-1).min(axis=1)
+            result["path_deviation"] = float(distance.mean())
+        if not self.reachable:
+            result["message"] = (f"the mark is {np.linalg.norm(target - self.start):.1f} m away, farther than "
+                                 f"{MAX_SPEED:g} m/s reaches in {self.frames / FPS:.1f} s: the segment goes as far "
+                                 "as it can toward it; lengthen the segment or move the mark")
+        return result
