@@ -129,7 +129,7 @@ def convert(
 ) -> Conversion:
     """Convert a `.npy` or `.bvh` motion to `.npy`, `.bvh`, `.glb` or `.fbx`.
 
-    `units` is the BVH file's: written (cm for "auto") or read ("auto" guesses). `to` picks
+    `units` is the BVH file's: written (metres for "auto") or read ("auto" guesses). `to` picks
     what a `.npy` output holds (joints by default). `.npy` outputs are at HumanML3D's 20 fps.
     `rig` is the skeleton profile a .bvh, .glb or .fbx output is retargeted onto (a BVH of
     one rig converts to another this way); `foot_lock` pins the feet on contact.
@@ -164,7 +164,7 @@ def convert(
     if suffixes[1] != ".npy":
         fps_out = HUMANML3D_FPS if fps is None else fps
         result = export_motion(output, joints, source_fps=source_fps, rig=rig, fps=fps_out,
-                               units="cm" if units == "auto" else units, euler_order=euler_order,
+                               units="m" if units == "auto" else units, euler_order=euler_order,
                                foot_lock=foot_lock)
         frames_out = read_frame_count(output) if suffixes[1] == ".bvh" else result.frames
     else:

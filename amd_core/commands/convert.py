@@ -27,7 +27,9 @@ DENORMALISED (the new_joint_vecs values, not the model's normalised output); pas
 .bvh, .glb and .fbx outputs: the motion as rotations on fixed bones, retargeted onto the
 skeleton of --rig (smpl: HumanML3D's target skeleton; mixamo, unreal, rokoko, cmu, bandai:
 that rig's joint names, hierarchy and rest pose, T-pose for Mixamo), Y up. .glb is glTF 2.0
-(an animated skin, metres); .fbx goes through Blender's exporter and needs Blender.
+(an animated skin, metres); .fbx goes through Blender's exporter and needs Blender. BVH
+is written in metres unless --units. --foot-lock pins the feet while they touch the floor
+(off by default here: a conversion keeps a clip's feet as they are).
 .bvh inputs: any humanoid skeleton whose joints map onto SMPL-22 by name and hierarchy
 (SMPL-22, Bandai-Namco, CMU, Mixamo, Rokoko, Unreal mannequin, ...); they become 20 fps
 joints or features (--to features), or another rig's BVH.
@@ -46,7 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--fps", type=int, choices=(20, 30, 60), default=None,
                         help="BVH output frame rate, resampled with slerp (default 20)")
     parser.add_argument("--units", choices=("cm", "m", "mm"), default=None,
-                        help="BVH units: of the output (default cm) or of the input (default: guessed)")
+                        help="BVH units: of the output (default m, what Blender's importer expects) "
+                             "or of the input (default: guessed)")
     parser.add_argument("--euler", choices=EULER_ORDERS, default="ZXY", type=str.upper,
                         help="rotation channel order of the BVH output (default ZXY)")
     parser.add_argument("--to", choices=("joints", "features"), default=None,
@@ -57,7 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="folder with Mean.npy and Std.npy: denormalise normalised feature inputs")
     parser.add_argument("--rig", choices=RIGS, default="smpl",
                         help="skeleton profile of a .bvh/.glb/.fbx output (default smpl)")
-    parser.add_argument("--foot-lock", action="store_true", help="pin the feet while they touch the floor")
+    parser.add_argument("--foot-lock", action=argparse.BooleanOptionalAction, default=False,
+                        help="pin the feet while they touch the floor (default off: a conversion keeps the motion "
+                             "as it is; amd generate pins them unless --no-foot-lock)")
     parser.set_defaults(func=run)
 
 

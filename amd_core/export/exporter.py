@@ -42,10 +42,12 @@ def rigid_motion_from_joints(joints: np.ndarray, fps: float = HUMANML3D_FPS, fea
                              foot_lock: bool = False) -> RigidMotion:
     """SMPL-22 joints (F, 22, 3) as a RigidMotion on fixed bones, feet pinned when `foot_lock`.
 
-    Uses `amd_core.pose`'s rigid solve and foot lock where present; without them the BVH
-    writer's rotation solve on the target skeleton stands in (and foot lock is unavailable).
-    `features` (F-1 or F rows of 263) seed the solve's twist and give the contact channels.
+    The one motion of `amd_core.pose.pipeline.posed_motion` (the rigid solve, then contacts
+    from the model's channels confirmed by height and speed, and foot lock). `features` (F-1 or
+    F rows of 263) give the contact channels; without them HumanML3D's rule finds contacts.
     """
+    from amd_core.pose.pipeline import posed_motion
+
     joints = np.asarray(joints, dtype=np.float64)
     if joints.ndim != 3 or joints.shape[1:] != (22, 3) or len(joints) == 0:
         raise InvalidInputError(f"joints must have shape (frames, 22, 3) in metres, got {joints.shape}")
@@ -55,29 +57,8 @@ def rigid_motion_from_joints(joints: np.ndarray, fps: float = HUMANML3D_FPS, fea
         if len(rows) == len(joints) - 1:
             rows = np.concatenate([rows, rows[-1:]], axis=0)
         if rows.shape != (len(joints), 263):
-            rows = None  # features of another clip length: solve from the positions alone
-    try:
-        from amd_core.pose.solve import solve_rigid_motion
-    except ImportError:
-        solve_rigid_motion = None
-    if solve_rigid_motion is not None:
-        motion = solve_rigid_motion(joints, features=rows, fps=fps)
-    else:
-        from amd_core.bvh.smpl_pose import smpl_offsets, solve_local_rotations
-        from amd_core.skeleton import JOINT_NAMES, PARENTS
-
-        offsets = smpl_offsets(joints)
-        motion = RigidMotion(JOINT_NAMES, PARENTS, offsets, solve_local_rotations(joints, offsets),
-                             joints[:, 0].copy(), float(fps))
-    if foot_lock:
-        if not foot_lock_available():
-            raise InvalidInputError("foot lock needs amd_core.pose.foot_lock, which this installation lacks; "
-                                    "export without foot lock")
-        from amd_core.pose.foot_lock import detect_contacts, lock_feet
-
-        channels = None if rows is None else rows[:, -4:]
-        motion = lock_feet(motion, detect_contacts(joints, channels, fps=fps))
-    return motion
+            rows = None  # features of another clip length: contacts from the positions alone
+    return posed_motion(joints, rows, foot_lock=foot_lock, fps=fps).motion
 
 
 def foot_lock_available() -> bool:
@@ -90,7 +71,7 @@ def foot_lock_available() -> bool:
 
 def export_motion(
     path: str | Path,
-    joints: np.ndarray,
+    joints: np.ndarray | RigidMotion,
     *,
     source_fps: float = HUMANML3D_FPS,
     rig: str = "smpl",
@@ -101,6 +82,9 @@ def export_motion(
     features: np.ndarray | None = None,
 ) -> ExportResult:
     """Write SMPL-22 `joints` (F, 22, 3, metres, at `source_fps`) to `path`; the suffix picks the format.
+
+    `joints` may be a solved SMPL-22 RigidMotion instead (what the studio shows): it is written
+    as it is, at its own frame rate, and `foot_lock` and `features` only name what it holds.
 
     `rig` is a skeleton profile (`amd_core.skeleton_profiles.RIGS`); `fps` the file's frame rate
     (default 20; .npy files stay at HumanML3D's 20 fps); `units` the BVH's length unit.
@@ -120,7 +104,11 @@ def export_motion(
         if fps_out != HUMANML3D_FPS or source_fps != HUMANML3D_FPS:
             raise InvalidInputError(".npy exports are HumanML3D joints at 20 fps; choose 20 fps")
         return _write_npy(path, joints, features, foot_lock)
-    motion = retarget(rigid_motion_from_joints(joints, source_fps, features, foot_lock), profile)
+    if isinstance(joints, RigidMotion):
+        source_fps = joints.fps
+        motion = retarget(joints, profile)
+    else:
+        motion = retarget(rigid_motion_from_joints(joints, source_fps, features, foot_lock), profile)
     if suffix == ".bvh":
         from amd_core.export.bvh import write_rigid_bvh
 
@@ -138,9 +126,11 @@ def export_motion(
 
 
 def _write_npy(path: Path, joints, features, foot_lock: bool) -> ExportResult:
-    joints = np.asarray(joints, dtype=np.float64)
-    if foot_lock:
+    if isinstance(joints, RigidMotion):
+        joints = joints.joints()
+    elif foot_lock:
         joints = rigid_motion_from_joints(joints, HUMANML3D_FPS, features, foot_lock=True).joints()
+    joints = np.asarray(joints, dtype=np.float64)
     np.save(path, joints.astype(np.float32))
     extra: tuple[Path, ...] = ()
     if features is not None:

@@ -26,7 +26,7 @@ def test_joints_npy_to_bvh_and_back(tmp_path, reference_clip, capsys):
     assert main(["convert", str(tmp_path / "joints.npy"), str(tmp_path / "clip.bvh")]) == 0
     assert "170 frames" in capsys.readouterr().out
     motion, positions = _bvh_joints(tmp_path / "clip.bvh")
-    assert motion.units == "cm" and motion.fps == pytest.approx(20.0)
+    assert motion.units == "m" and motion.fps == pytest.approx(20.0)  # metres: what Blender expects
     assert _max_mm(positions, joints) < 1.0
 
     assert main(["convert", str(tmp_path / "clip.bvh"), str(tmp_path / "back.npy")]) == 0

@@ -210,11 +210,23 @@ def test_amd_generate_writes_readable_files(checkpoint, tmp_path: Path):
     joints = np.load(tmp_path / "take.npy")
     features = np.load(tmp_path / "take_features.npy")
     assert joints.shape == (92, 22, 3) and features.shape == (92, 263)
-    np.testing.assert_allclose(features_to_joints(features.astype(np.float64)), joints, atol=1e-4)
+    # the joints the studio would show: the decoded ones on fixed bones, feet locked
+    from amd_core.pose.pipeline import posed_motion
+    from amd_core.skeleton import JOINT_NAMES
+
+    decoded = features_to_joints(features.astype(np.float64))
+    shown = posed_motion(decoded, features, seams=(48,)).joints()
+    np.testing.assert_allclose(joints, shown, atol=1e-4)
+    assert main(base + ["--out", str(tmp_path / "raw.npy"), "--no-foot-lock"]) == 0
+    np.testing.assert_allclose(np.load(tmp_path / "raw.npy"),
+                               posed_motion(decoded, features, seams=(48,), foot_lock=False).joints(), atol=1e-4)
 
     assert main(base + ["--out", str(tmp_path / "take.bvh")]) == 0
     motion = read_bvh(tmp_path / "take.bvh")
-    assert motion.positions.shape[0] == 92
+    assert motion.units == "m" and motion.positions.shape[0] == 92
+    # the file is that same motion, joint for joint
+    order = [motion.names.index(name) for name in JOINT_NAMES]
+    assert np.abs(motion.positions[:, order] - joints).max() < 1e-3
 
     assert main(base + ["--out", str(tmp_path / "take.glb"), "--rig", "mixamo", "--fps", "30"]) == 0
     import pygltflib
@@ -226,6 +238,7 @@ def test_amd_generate_writes_readable_files(checkpoint, tmp_path: Path):
     assert main(base + ["--out", str(tmp_path / "take.amdproj")]) == 0
     timeline = load_project(tmp_path / "take.amdproj")
     assert [s.prompt for s in timeline.segments] == ["a person walks forward", "a person waves"]
+    assert timeline.settings.foot_lock
     np.testing.assert_array_equal(np.concatenate([s.take.features for s in timeline.segments]), features)
 
     assert main(base[:-2] + ["--out", str(tmp_path / "take.txt")]) == 2
