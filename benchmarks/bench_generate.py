@@ -9,7 +9,7 @@ sampler, from a fixed seed; the time covers everything `sample_progressive` does
 the condition, every step). "first preview" is the time until the first x0 estimate is
 yielded, what the studio shows first. Rows:
 
-  * the default model (`assets/models/default/` through `amd_core.checkpoint`; the
+  * the default model (`amd_core/assets/models/default/` through `amd_core.checkpoint`; the
     `default_small` architecture freshly initialised while none is shipped) at
     10/25/50/100/1000 steps, fp32 and bf16 autocast;
   * the paper-sized config (6 x 512) at 50 steps;

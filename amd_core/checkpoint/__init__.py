@@ -6,7 +6,7 @@ API:
   load_checkpoint(name_or_path, device="cpu", text_encoder=None, load_text_encoder=True)
       -> LoadedCheckpoint(config, denoiser (.model), duration_predictor, text_encoder,
                           normalizer, name, content_hash, path)
-  find_checkpoint(name_or_path) -> Path     assets/models/<name>/, then $AMD_STUDIO_MODELS
+  find_checkpoint(name_or_path) -> Path     amd_core/assets/models/<name>/, then $AMD_STUDIO_MODELS
                                             or platformdirs.user_data_dir("amd-studio")/models
   list_checkpoints() -> list[CheckpointInfo(name, path, source)]
   create_untrained_checkpoint(folder, preset="default_small", text_encoder="minilm", seed=0)

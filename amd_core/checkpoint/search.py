@@ -1,6 +1,7 @@
 """Where checkpoints are found by name.
 
-Search order: the repository's `assets/models/<name>/` (the embedded default ships there),
+Search order: the package's `amd_core/assets/models/<name>/` (the embedded default ships there,
+as package data: it travels in the wheel),
 then the user's model folder: `$AMD_STUDIO_MODELS` when set, else
 `platformdirs.user_data_dir("amd-studio")/models`. A path to a checkpoint folder (a `Path`,
 or text with a separator such as `./mine`) is used as it is.
@@ -19,9 +20,9 @@ MODELS_ENV = "AMD_STUDIO_MODELS"
 
 
 def bundled_models_dir() -> Path:
-    import amd_core
+    from amd_core.resources import bundled_asset
 
-    return Path(amd_core.__file__).resolve().parents[1] / "assets" / "models"
+    return bundled_asset("models")
 
 
 def user_models_dir() -> Path:

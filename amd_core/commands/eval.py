@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--data", type=Path, default=os.environ.get(DATA_ENV) or None,
                         help=f"dataset folder made by `amd data build` (default: ${DATA_ENV})")
     parser.add_argument("--report", type=Path, help="folder for README.md, results.json and the plots")
-    parser.add_argument("--evaluator", type=Path, help="evaluator folder (default: the bundled assets/evaluator)")
+    parser.add_argument("--evaluator", type=Path, help="evaluator folder (default: the bundled amd_core/assets/evaluator)")
     parser.add_argument("--repeats", type=int, default=20, help="runs of the single-segment metrics (default 20)")
     parser.add_argument("--mm-runs", type=int, default=5, help="runs of MultiModality (default 5, 0 to skip)")
     parser.add_argument("--mm-texts", type=int, default=10, help="captions per MultiModality run (default 10)")

@@ -28,9 +28,9 @@ DATA_PARTS = ("single", "compound", "duration")
 
 
 def bundled_evaluator_dir() -> Path:
-    import amd_core
+    from amd_core.resources import bundled_asset
 
-    return Path(amd_core.__file__).resolve().parents[1] / "assets" / "evaluator"
+    return bundled_asset("evaluator")
 
 
 @dataclass(frozen=True)

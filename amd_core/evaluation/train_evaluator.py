@@ -10,7 +10,7 @@ length generation asks for. Clips whose captions mean the same thing (cosine sim
 the frozen sentence embeddings above `same_text_threshold`) are not used as each other's
 negatives. All randomness comes from `seed`; the caller's global random state is untouched.
 
-    python -m amd_core.evaluation.train_evaluator --data DIR --out assets/evaluator
+    python -m amd_core.evaluation.train_evaluator --data DIR --out amd_core/assets/evaluator
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""GLSL programs read from the project's `shaders/` folder, cached per renderer.
+"""GLSL programs read from the package's `amd_studio/render/shaders/` folder, cached per renderer.
 
 The cache belongs to one `ProgramLibrary`, which belongs to one renderer on one context:
 programs are never shared between contexts (a Qt widget's and a headless one may live in the
@@ -20,8 +20,10 @@ class ShaderError(AmdError):
 
 
 def default_shader_dir() -> Path:
-    """The repository's `shaders/` folder, beside the `amd_studio` package."""
-    return Path(__file__).resolve().parents[2] / "shaders"
+    """The `shaders/` folder of this package (package data: it travels in the wheel)."""
+    from importlib.resources import files
+
+    return Path(str(files("amd_studio.render").joinpath("shaders")))
 
 
 class ProgramLibrary:
@@ -32,8 +34,8 @@ class ProgramLibrary:
         self._dir = Path(shader_dir) if shader_dir is not None else default_shader_dir()
         if not self._dir.is_dir():
             raise ShaderError(
-                f"shader folder {self._dir} does not exist: pass the project's `shaders/` "
-                "folder as shader_dir"
+                f"shader folder {self._dir} does not exist: reinstall AMD Studio (its "
+                "shaders ship in amd_studio/render/shaders) or pass a folder as shader_dir"
             )
         self._programs: dict[tuple[str, str], moderngl.Program] = {}
 
@@ -55,7 +57,7 @@ class ProgramLibrary:
         paths = (self._dir / f"{vertex}.vert", self._dir / f"{fragment}.frag")
         for path in paths:
             if not path.is_file():
-                raise ShaderError(f"{path} is missing: restore it from the project's shaders/ folder")
+                raise ShaderError(f"{path} is missing: reinstall AMD Studio (its shaders ship in amd_studio/render/shaders)")
         sources = [path.read_text(encoding="utf-8") for path in paths]
         try:
             return self._ctx.program(vertex_shader=sources[0], fragment_shader=sources[1])

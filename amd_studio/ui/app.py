@@ -7,10 +7,10 @@ import sys
 from pathlib import Path
 
 from amd_core.project import default_autosave_folder, find_recoveries, load_project
+from amd_core.resources import bundled_asset
 from amd_core.timeline import Timeline
 
-REPO_ASSETS = Path(__file__).resolve().parents[2] / "assets"
-EXAMPLE_PROJECT = REPO_ASSETS / "examples" / "first_steps.amdproj"
+EXAMPLE_PROJECT = bundled_asset("examples", "first_steps.amdproj")
 UNTRAINED_NAME = "untrained-default-small"
 
 
@@ -44,7 +44,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="amd-studio", description="AMD Studio: a timeline of prompts -> 3D motion.")
     parser.add_argument("project", nargs="?", type=Path, help="an .amdproj file to open")
     parser.add_argument("--model", default="default",
-                        help="checkpoint name (assets/models/, user models folder) or folder; default: default")
+                        help="checkpoint name (amd_core/assets/models/, user models folder) or folder; default: default")
     parser.add_argument("--steps", type=int, default=None, help="sampling steps (default: the model's own)")
     parser.add_argument("--autosave-dir", type=Path, default=None, help="where autosaves go")
     return parser.parse_args(argv)

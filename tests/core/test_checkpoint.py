@@ -246,7 +246,7 @@ def test_missing_name_lists_where_it_searched(isolated_user_models):
     with pytest.raises(CheckpointError) as error:
         find_checkpoint("no-such-model")
     message = str(error.value)
-    repo_models = Path(__file__).resolve().parents[2] / "assets" / "models"
+    repo_models = Path(__file__).resolve().parents[2] / "amd_core" / "assets" / "models"
     assert str(repo_models / "no-such-model") in message
     assert str(isolated_user_models / "no-such-model") in message
     assert "mine" in message and MODELS_ENV in message

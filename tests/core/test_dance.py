@@ -187,7 +187,7 @@ def test_amd_generate_music_to_a_project_puts_the_song_on_its_audio_track(dance_
 def test_the_shipped_dance_model_dances_to_a_song(tmp_path):
     from amd_core.checkpoint import find_checkpoint
 
-    find_checkpoint("dance")  # shipped in assets/models: its absence is a failure
+    find_checkpoint("dance")  # shipped in amd_core/assets/models: its absence is a failure
     checkpoint = load_checkpoint("dance")
     assert checkpoint.config.denoiser["music_dim"] == 438
     generator = Generator.from_checkpoint(checkpoint, steps=2)

@@ -20,7 +20,7 @@ def loaded_model():
     from amd_core.checkpoint import find_checkpoint
     from amd_studio.ui.worker import checkpoint_loader
 
-    find_checkpoint("dance")  # shipped in assets/models: its absence is a failure
+    find_checkpoint("dance")  # shipped in amd_core/assets/models: its absence is a failure
     torch.set_num_threads(1)
     return checkpoint_loader("dance", 4)()
 

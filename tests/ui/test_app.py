@@ -48,5 +48,5 @@ def test_without_a_trained_default_an_untrained_real_model_stands_in(tmp_path: P
 def test_the_installed_default_is_used_as_it_is():
     from amd_core.checkpoint import find_checkpoint
 
-    find_checkpoint("default")  # shipped in assets/models: its absence is a failure
+    find_checkpoint("default")  # shipped in amd_core/assets/models: its absence is a failure
     assert resolve_model("default") == ("default", None)

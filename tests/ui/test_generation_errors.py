@@ -18,7 +18,7 @@ def two_prompts() -> Timeline:
 
 def test_a_checkpoint_that_does_not_load_is_reported(make_studio, qtbot):
     def broken():
-        raise CheckpointError("assets/models/default/model.safetensors: hash mismatch; reinstall the model")
+        raise CheckpointError("amd_core/assets/models/default/model.safetensors: hash mismatch; reinstall the model")
 
     window = make_studio(two_prompts(), holder=GeneratorHolder(broken))
     window.actions_by_name["generate_all"].trigger()
