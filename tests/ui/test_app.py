@@ -50,3 +50,21 @@ def test_the_installed_default_is_used_as_it_is():
 
     find_checkpoint("default")  # shipped in amd_core/assets/models: its absence is a failure
     assert resolve_model("default") == ("default", None)
+
+
+def test_the_untrained_stand_in_is_never_silent(make_studio, tmp_path: Path, monkeypatch, capsys):
+    from amd_studio.ui.app import start
+
+    make_studio()  # message boxes are recorded, not shown
+    monkeypatch.setenv(MODELS_ENV, str(tmp_path / "models"))
+    monkeypatch.setattr("amd_core.checkpoint.search.bundled_models_dir", lambda: tmp_path / "bundled")
+    window = start(parse_args(["--autosave-dir", str(tmp_path / "autosave")]))
+    try:
+        assert "No trained default model" in capsys.readouterr().err
+        # said in the status bar for as long as the studio runs on it, not for a few seconds
+        assert "No trained default model" in window.model_label.text()
+        assert "untrained" in window.statusBar().currentMessage()
+    finally:
+        window.generation.shutdown()
+        window.close()
+        window.deleteLater()
