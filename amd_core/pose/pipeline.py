@@ -23,12 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from amd_core.bvh.smpl_pose import smpl_offsets
 from amd_core.errors import InvalidInputError
 from amd_core.features import FEATURE_DIM, LAYOUT
 from amd_core.pose.foot_lock import DEFAULT_SETTINGS, FootLockSettings, detect_contacts, lock_feet
 from amd_core.pose.rigid_motion import RigidMotion
-from amd_core.pose.solve import solve_rigid_motion
+from amd_core.pose.solve import rig_offsets, solve_rigid_motion
 from amd_core.rotations import qfix
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS
 
@@ -96,7 +95,7 @@ def posed_motion(
             raise InvalidInputError(
                 f"features must be ({frames}, {FEATURE_DIM}), one row per joint frame, got {features.shape}")
     bounds = [0] + sorted(int(s) for s in seams if 0 < int(s) < frames) + [frames]
-    offsets = smpl_offsets(joints[bounds[0] : bounds[1]])
+    offsets = rig_offsets(joints[bounds[0] : bounds[1]])
     local = np.empty((frames, NUM_JOINTS, 4))
     for start, stop in zip(bounds[:-1], bounds[1:]):
         low, high = max(start - CONTEXT_FRAMES, 0), min(stop + CONTEXT_FRAMES, frames)

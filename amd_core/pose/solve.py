@@ -50,6 +50,7 @@ from amd_core.skeleton import (
     NUM_JOINTS,
     PARENTS,
     REST_DIRECTIONS,
+    target_offsets,
 )
 
 DEFAULT_ITERATIONS = 3  # the squared error falls 6.1 -> 3.1 -> 3.0 -> 2.94 (then 2.93, 2.92)
@@ -60,6 +61,14 @@ DAMPING = 1e-7
 CHUNK = 256  # frames solved together: small enough to stay in the CPU's caches
 # Joints whose rotation moves something (leaves move nothing: they keep their parent's frame).
 ROTATING = tuple(j for j in range(NUM_JOINTS) if j not in LEAVES)
+
+
+def _subtree(joint: int) -> list[int]:
+    """The joint and every joint below it."""
+    return [joint] + [k for child in CHILDREN[joint] for k in _subtree(child)]
+
+
+DESCENDANTS = tuple(_subtree(joint) for joint in range(NUM_JOINTS))
 
 
 def solve_rigid_motion(
@@ -87,12 +96,35 @@ def solve_rigid_motion(
         if features.shape != (len(joints), FEATURE_DIM):
             raise InvalidInputError(
                 f"features must be ({len(joints)}, {FEATURE_DIM}), one row per joint frame, got {features.shape}")
-    offsets = smpl_offsets(joints) if offsets is None else np.asarray(offsets, dtype=np.float64)
+    offsets = rig_offsets(joints) if offsets is None else np.asarray(offsets, dtype=np.float64)
     if offsets.shape != (NUM_JOINTS, 3):
         raise InvalidInputError(f"offsets must be ({NUM_JOINTS}, 3), got {offsets.shape}")
+    joints = separate_coincident(joints, offsets)
     start = seed_from_features(joints, features, offsets) if seed == "rot6d" else solve_local_rotations(joints, offsets)
     local = refine(start, offsets, joints, iterations=iterations)
     return RigidMotion(JOINT_NAMES, PARENTS, offsets, local, joints[:, 0].copy(), fps=float(fps))
+
+
+def rig_offsets(joints: np.ndarray) -> np.ndarray:
+    """The skeleton of a motion (22, 3): target bone lengths, branch triangles from the joints."""
+    offsets = smpl_offsets(separate_coincident(_check_joints(joints), target_offsets()))
+    return offsets if np.isfinite(offsets).all() else target_offsets()
+
+
+def separate_coincident(joints: np.ndarray, offsets: np.ndarray, tolerance: float = 1e-6) -> np.ndarray:
+    """The joints, with any joint sitting on its parent moved (with all below it) by its rest offset.
+
+    A bone of no length has no direction to solve a rotation from; a frame of a broken or
+    placeholder motion can have them (every joint at the root), and becomes the rest pose.
+    """
+    joints = np.array(joints, dtype=np.float64)
+    for joint in range(1, NUM_JOINTS):
+        bone = joints[:, joint] - joints[:, PARENTS[joint]]
+        flat = np.linalg.norm(bone, axis=-1) < tolerance
+        if flat.any():
+            shift = joints[flat, PARENTS[joint]] + offsets[joint] - joints[flat, joint]
+            joints[np.ix_(flat, DESCENDANTS[joint])] += shift[:, None]
+    return joints
 
 
 def seed_from_features(joints: np.ndarray, features: np.ndarray, offsets: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
+from amd_core.pose.pipeline import SolveCache
 from amd_core.timeline import FPS, Timeline
 from amd_studio.ui import dialogs
 from amd_studio.ui.file_actions import FileActions
@@ -63,7 +64,8 @@ class MainWindow(QMainWindow):
         self.stall_meter = StallMeter(self)
         self.longest_stall: float | None = None
         self.generation = GenerationController(self.editor, holder, self)
-        self.motion: TimelineMotion = build_motion(timeline)
+        self.solve_cache = SolveCache()  # segments whose joints did not change are not solved again
+        self.motion: TimelineMotion = build_motion(timeline, self.solve_cache)
         self._shown_motion_key: tuple | None = None
         self._plots_stale = False
         self._connected_timeline: Timeline | None = None
@@ -246,6 +248,10 @@ class MainWindow(QMainWindow):
             action.setChecked(True)
             action.blockSignals(False)
         view.addSeparator()
+        # a project setting (undoable, saved): the viewport, the plots and every export follow it
+        self.foot_lock_action = self._action(view, "foot_lock", self.editor.set_foot_lock, checkable=True)
+        self._show_foot_lock(self.editor.timeline.settings.foot_lock)
+        view.addSeparator()
         for dock in (self.timeline_dock, self.inspector_dock, self.plots_dock):
             view.addAction(dock.toggleViewAction())
 
@@ -314,7 +320,8 @@ class MainWindow(QMainWindow):
     def _motion_key(self) -> tuple:
         # The motion depends only on the active takes and the blocks' lengths, not on
         # statuses or prompts: progress updates during generation must not re-decode it.
-        return tuple((id(s.take), s.display_frames) for s in self.editor.timeline.segments)
+        timeline = self.editor.timeline
+        return (timeline.settings.foot_lock,) + tuple((id(s.take), s.display_frames) for s in timeline.segments)
 
     def refresh_motion(self, force: bool = False) -> None:
         """Rebuild the motion from the takes and hand it to the viewport and plots."""
@@ -322,8 +329,9 @@ class MainWindow(QMainWindow):
         if not force and key == self._shown_motion_key:
             return
         self._shown_motion_key = key
-        motion = build_motion(self.editor.timeline)
+        motion = build_motion(self.editor.timeline, self.solve_cache)
         self.motion = motion
+        self._show_foot_lock(motion.foot_lock)
         self.playback.set_length(motion.frames)
         self._update_loop_span()
         self.viewport.set_motion(motion)
@@ -332,6 +340,13 @@ class MainWindow(QMainWindow):
         else:
             self.plots.set_motion(motion)
         self._on_position(self.playback.position)
+
+    def _show_foot_lock(self, on: bool) -> None:
+        action = getattr(self, "foot_lock_action", None)
+        if action is not None and action.isChecked() != on:
+            action.blockSignals(True)
+            action.setChecked(on)
+            action.blockSignals(False)
 
     def _on_position(self, frame: float) -> None:
         self.timeline_view.set_playhead(frame)

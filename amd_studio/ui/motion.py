@@ -1,9 +1,11 @@
 """The timeline's motion as the viewport, the plots and the exporters see it (Qt-free).
 
 Takes of consecutive segments are decoded as one motion (`stitch`), so each segment starts
-where and facing how the one before it ended. A segment with no motion yet still occupies
-its place on the time line: the pose before it is held there, so playback timing always
-matches the blocks the user sees.
+where and facing how the one before it ended, and then posed once (`amd_core.pose`): solved
+onto the target skeleton's fixed bones, feet locked on contact when the project says so. The
+viewport, the plots and every export show that one motion. A segment with no motion yet
+still occupies its place on the time line: the pose before it is held there, so playback
+timing always matches the blocks the user sees.
 """
 
 from __future__ import annotations
@@ -12,9 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from amd_core.features import LAYOUT
 from amd_core.generation.requests import SegmentResult
 from amd_core.generation.stitching import stitch
+from amd_core.pose import RigidMotion
+from amd_core.pose.pipeline import SolveCache, posed_motion
+from amd_core.skeleton import JOINT_NAMES, PARENTS, target_offsets
 from amd_core.timeline import Timeline
 
 
@@ -22,12 +26,14 @@ from amd_core.timeline import Timeline
 class TimelineMotion:
     """Per-frame arrays over the whole time line (N = timeline.total_frames())."""
 
-    joints: np.ndarray  # (N, 22, 3) metres
+    joints: np.ndarray  # (N, 22, 3) metres: forward kinematics of `rigid`
     segment_index: np.ndarray  # (N,) int, the segment each frame belongs to
-    contacts: np.ndarray  # (N, 4) bool, joints FOOT_JOINTS touching the ground
+    contacts: np.ndarray  # (N, 4) bool, joints FOOT_JOINTS touching the ground (what foot lock holds)
     has_motion: np.ndarray  # (N,) bool, False where a segment has no take yet (pose held)
     seams: tuple[int, ...]  # first frame of every segment after the first
     starts: tuple[int, ...]  # first frame of every segment
+    rigid: RigidMotion | None = None  # (N frames) the same motion as rotations on fixed bones
+    foot_lock: bool = True
 
     @property
     def frames(self) -> int:
@@ -50,8 +56,6 @@ class TimelineMotion:
 
 def rest_pose() -> np.ndarray:
     """The target skeleton standing at the origin, for frames before any motion exists."""
-    from amd_core.skeleton import PARENTS, target_offsets
-
     offsets = target_offsets()
     joints = np.zeros((len(PARENTS), 3), dtype=np.float32)
     for joint, parent in enumerate(PARENTS):
@@ -61,15 +65,21 @@ def rest_pose() -> np.ndarray:
     return joints
 
 
-def build_motion(timeline: Timeline) -> TimelineMotion:
+def build_motion(timeline: Timeline, cache: SolveCache | None = None) -> TimelineMotion:
+    """The posed motion of the timeline's takes; `cache` keeps unchanged segments' solves."""
     segments = timeline.segments
     starts = timeline.start_frames()
     lengths = [segment.display_frames for segment in segments]
     total = sum(lengths)
+    foot_lock = timeline.settings.foot_lock
     segment_index = np.repeat(np.arange(len(segments)), lengths).astype(np.int64)
     joints = np.zeros((total, 22, 3), dtype=np.float32)
     contacts = np.zeros((total, 4), dtype=bool)
     has_motion = np.zeros(total, dtype=bool)
+    rotations = np.zeros((total, 22, 4))
+    rotations[..., 0] = 1.0
+    roots = np.zeros((total, 3))
+    offsets = target_offsets()
 
     with_motion = [i for i, segment in enumerate(segments) if segment.take is not None]
     if with_motion:
@@ -84,30 +94,35 @@ def build_motion(timeline: Timeline) -> TimelineMotion:
             for i in with_motion
         ]
         stitched = stitch(results)
+        posed = posed_motion(stitched.joints, stitched.features, stitched.seam_frames, foot_lock=foot_lock,
+                             cache=cache)
+        shown = posed.joints().astype(np.float32)
+        offsets = np.asarray(posed.motion.offsets)
         cursor = 0
         for i in with_motion:
             rows = segments[i].take.feature_rows
-            span = slice(starts[i], starts[i] + rows)
-            joints[span] = stitched.joints[cursor : cursor + rows]
-            contacts[span] = stitched.features[cursor : cursor + rows, LAYOUT.foot_contact] > 0.5
+            span, source = slice(starts[i], starts[i] + rows), slice(cursor, cursor + rows)
+            joints[span] = shown[source]
+            contacts[span] = posed.contacts[source]
+            rotations[span] = posed.motion.local_rotations[source]
+            roots[span] = posed.motion.root_positions[source]
             has_motion[span] = True
             cursor += rows
-    _hold_poses(joints, has_motion)
-    seams = tuple(starts[1:])
-    return TimelineMotion(joints, segment_index, contacts, has_motion, seams, tuple(starts))
-
-
-def _hold_poses(joints: np.ndarray, has_motion: np.ndarray) -> None:
-    """Fill frames without motion with the last pose before them (or the first after)."""
-    if not len(joints):
-        return
-    if not has_motion.any():
+    if total and not has_motion.any():
         joints[:] = rest_pose()
-        return
-    # index of the last frame with motion at or before each frame (-1 before the first)
-    indices = np.where(has_motion, np.arange(len(joints)), -1)
-    last = np.maximum.accumulate(indices)
-    first_with_motion = int(np.argmax(has_motion))
-    last[last < 0] = first_with_motion
-    joints[:] = joints[last]
+        roots[:] = rest_pose()[0]
+    elif total:
+        held = _held_frames(has_motion)
+        joints, rotations, roots = joints[held], rotations[held], roots[held]
+    rigid = RigidMotion(JOINT_NAMES, PARENTS, offsets, rotations, roots)
+    seams = tuple(starts[1:])
+    return TimelineMotion(joints, segment_index, contacts, has_motion, seams, tuple(starts), rigid, foot_lock)
 
+
+def _held_frames(has_motion: np.ndarray) -> np.ndarray:
+    """For every frame, the frame whose pose it shows: itself, or the last with motion before it
+    (the first with motion, before any)."""
+    indices = np.where(has_motion, np.arange(len(has_motion)), -1)
+    last = np.maximum.accumulate(indices)
+    last[last < 0] = int(np.argmax(has_motion))
+    return last

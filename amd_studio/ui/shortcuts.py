@@ -56,6 +56,7 @@ SHORTCUTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "show_path": ("Show root path", ()),
     "show_contacts": ("Show foot contacts", ()),
     "show_preview": ("Show live preview while generating", ()),
+    "foot_lock": ("Lock feet on contact (view and exports)", ()),
     # Help
     "shortcuts": ("&Keyboard shortcuts", ("F1",)),
 }

@@ -123,6 +123,9 @@ class TimelineEditor:
         self._edit("Follow music" if follow else "Stop following music",
                    lambda: self.timeline.set_follow_music(index, follow))
 
+    def set_foot_lock(self, on: bool) -> None:
+        self._edit("Lock feet on contact" if on else "Unlock feet", lambda: self.timeline.set_foot_lock(on))
+
     def set_audio(self, path: str | None) -> None:
         self._edit("Set song" if path else "Remove song", lambda: self.timeline.set_audio(path))
 
