@@ -1,8 +1,9 @@
 """A BVH clip -> HumanML3D features, to put it on the timeline as a locked segment (Qt-free).
 
-SMPL-22 files (what the studio exports, or any file with the HumanML3D joint names) map
-joint for joint; Bandai-Namco skeletons go through the dataset builder's documented mapping
-(both as `amd convert` reads them). The clip is resampled to 20 fps and run through the full
+The skeleton is mapped onto SMPL-22 by `amd_core.skeleton_profiles`, as `amd convert` reads
+it: SMPL-22 names joint for joint, Bandai-Namco by its table, CMU, Mixamo, Rokoko, Unreal
+mannequin and other humanoids by joint names and hierarchy; one that cannot be mapped is
+refused naming the SMPL joints it lacks. The clip is resampled to 20 fps and run through the full
 feature pipeline, so the next segment continues from it exactly as from a generated one.
 """
 

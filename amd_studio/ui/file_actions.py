@@ -1,4 +1,4 @@
-"""Files: new, open, save, recent files, autosave, export BVH / NPY, import a BVH clip.
+"""Files: new, open, save, recent files, autosave, export (BVH, glTF, FBX, NPY onto a rig), import a BVH clip.
 
 Every failure ends in a message box with the clear error; the document is only replaced once
 a file was read completely, and the project is only written atomically, so no work is lost.
@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import (
+    QCheckBox,
     QComboBox,
     QDialog,
     QDialogButtonBox,
@@ -20,9 +21,11 @@ from PySide6.QtWidgets import (
     QMessageBox,
 )
 
-from amd_core.bvh import write_bvh
 from amd_core.errors import AmdError, InvalidInputError
+from amd_core.export import export_motion, foot_lock_available
+from amd_core.export.fbx import find_blender
 from amd_core.project import SUFFIX, discard_autosave, load_project, save_project, write_autosave
+from amd_core.skeleton_profiles import RIGS, get_profile
 from amd_core.timeline import FPS, Timeline
 from amd_studio.ui.clip_import import imported_segment
 
@@ -32,25 +35,72 @@ AUTOSAVE_MS = 20_000
 PROJECT_FILTER = f"AMD Studio projects (*{SUFFIX})"
 
 
-class ExportOptions(QDialog):
-    """Frame rate and units of a BVH export."""
+EXPORT_FORMATS = (  # (label, suffix, file dialog filter)
+    ("BVH", ".bvh", "BVH motion (*.bvh)"),
+    ("glTF binary (GLB)", ".glb", "glTF 2.0 binary (*.glb)"),
+    ("FBX (through Blender)", ".fbx", "FBX (*.fbx)"),
+    ("NPY (SMPL-22 joints and features)", ".npy", "NumPy arrays (*.npy)"),
+)
 
-    def __init__(self, parent=None):
+
+class ExportOptions(QDialog):
+    """Format, rig, frame rate, units, foot lock and range of an export."""
+
+    def __init__(self, parent=None, selected: bool = False, suffix: str = ".bvh"):
         super().__init__(parent)
-        self.setWindowTitle("BVH export")
+        self.setWindowTitle("Export motion")
+        self.format = QComboBox()
+        for label, format_suffix, _ in EXPORT_FORMATS:
+            self.format.addItem(label, format_suffix)
+        if find_blender() is None:  # FBX needs Blender's exporter: say so instead of failing later
+            fbx = self.format.model().item(self.format.findData(".fbx"))
+            fbx.setEnabled(False)
+            fbx.setToolTip("needs Blender installed (or AMD_BLENDER set to it)")
+        self.format.setCurrentIndex(max(self.format.findData(suffix), 0))
+        self.rig = QComboBox()
+        for key in RIGS:
+            self.rig.addItem(get_profile(key).title, key)
         self.fps = QComboBox()
         for fps in (20, 30, 60):
             self.fps.addItem(f"{fps} fps", fps)
         self.units = QComboBox()
         self.units.addItem("centimetres", "cm")
         self.units.addItem("metres", "m")
+        self.foot_lock = QCheckBox("Pin the feet while they touch the floor")
+        self.foot_lock.setEnabled(foot_lock_available())
+        self.range = QComboBox()
+        self.range.addItem("Whole timeline", False)
+        self.range.addItem("Selected segment", True)
+        self.range.setCurrentIndex(1 if selected else 0)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form = QFormLayout(self)
+        form.addRow("Format", self.format)
+        form.addRow("Rig", self.rig)
         form.addRow("Frame rate", self.fps)
         form.addRow("Units", self.units)
+        form.addRow("Foot lock", self.foot_lock)
+        form.addRow("Range", self.range)
         form.addRow(buttons)
+        self.format.currentIndexChanged.connect(self._follow_format)
+        self._follow_format()
+
+    def _follow_format(self) -> None:
+        suffix = self.suffix
+        self.rig.setEnabled(suffix != ".npy")  # .npy holds HumanML3D's SMPL-22 joints at 20 fps
+        self.fps.setEnabled(suffix != ".npy")
+        self.units.setEnabled(suffix == ".bvh")  # glTF and FBX are in metres
+        if suffix == ".npy":
+            self.rig.setCurrentIndex(self.rig.findData("smpl"))
+            self.fps.setCurrentIndex(self.fps.findData(20))
+
+    @property
+    def suffix(self) -> str:
+        return self.format.currentData()
+
+    def file_filter(self) -> str:
+        return next(f for _, s, f in EXPORT_FORMATS if s == self.suffix)
 
 
 class FileActions:
@@ -248,24 +298,42 @@ class FileActions:
         return motion.joints[frames], features
 
     def export_bvh_dialog(self, selected: bool) -> None:
-        joints, _ = self._motion_frames(selected)  # fail before asking for a file name
-        options = ExportOptions(self.window)
+        self.export_dialog(selected, ".bvh")
+
+    def export_dialog(self, selected: bool = False, suffix: str = ".bvh") -> None:
+        """Ask for the format, rig, rate, units, foot lock and range, then for a file name."""
+        self._motion_frames(selected)  # fail before asking anything
+        options = ExportOptions(self.window, selected=selected, suffix=suffix)
         if options.exec() != QDialog.DialogCode.Accepted:
             return
-        start = str(self.path.with_suffix(".bvh")) if self.path else "motion.bvh"
-        path, _ = QFileDialog.getSaveFileName(self.window, "Export BVH", start, "BVH motion (*.bvh)")
+        selected = bool(options.range.currentData())
+        start = str(self.path.with_suffix(options.suffix)) if self.path else "motion" + options.suffix
+        path, _ = QFileDialog.getSaveFileName(self.window, "Export motion", start, options.file_filter())
         if path:
-            self.export_bvh(Path(path), selected, options.fps.currentData(), options.units.currentData())
+            path = Path(path) if Path(path).suffix.lower() == options.suffix else Path(path + options.suffix)
+            self.export(path, selected, rig=options.rig.currentData(), fps=options.fps.currentData(),
+                        units=options.units.currentData(), foot_lock=options.foot_lock.isChecked())
 
-    def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "cm") -> Path | None:
-        joints, _ = self._motion_frames(selected)
+    def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "cm",
+                   rig: str = "smpl", foot_lock: bool = False) -> Path | None:
+        return self.export(Path(path).with_suffix(".bvh"), selected, rig=rig, fps=fps, units=units,
+                           foot_lock=foot_lock)
+
+    def export(self, path: Path, selected: bool = False, rig: str = "smpl", fps: int = FPS, units: str = "cm",
+               foot_lock: bool = False) -> Path | None:
+        """Write the timeline (or the selected segment) to `path`; its suffix picks the format."""
+        path = Path(path)
         try:
-            write_bvh(Path(path), joints, fps=fps, units=units)
+            joints, features = self._motion_frames(selected)
+            result = export_motion(path, joints, rig=rig, fps=fps, units=units, foot_lock=foot_lock,
+                                   features=features)
         except (AmdError, OSError) as error:
-            self.window.report_error("Export BVH", error)
+            self.window.report_error("Export motion", error)
             return None
-        self.window.statusBar().showMessage(f"Exported {len(joints)} frames to {path}", 5000)
-        return Path(path)
+        written = ", ".join(p.name for p in (result.path, *result.extra))
+        self.window.statusBar().showMessage(
+            f"Exported {result.frames} frames ({get_profile(result.rig).title}) to {written}", 5000)
+        return result.path
 
     def export_npy_dialog(self) -> None:
         self._motion_frames(False)

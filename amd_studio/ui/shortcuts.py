@@ -9,8 +9,8 @@ SHORTCUTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "save": ("&Save", ("Ctrl+S",)),
     "save_as": ("Save &as…", ("Ctrl+Shift+S",)),
     "import_bvh": ("&Import BVH clip as a locked segment…", ("Ctrl+I",)),
-    "export_bvh": ("&Export BVH…", ("Ctrl+E",)),
-    "export_selected_bvh": ("Export selected segment as BVH…", ("Ctrl+Shift+E",)),
+    "export_bvh": ("&Export motion (BVH, glTF, FBX, NPY)…", ("Ctrl+E",)),
+    "export_selected_bvh": ("Export selected segment…", ("Ctrl+Shift+E",)),
     "export_npy": ("Export &NPY (joints and features)…", ("Ctrl+Alt+E",)),
     "quit": ("&Quit", ("Ctrl+Q",)),
     # Edit (undo and redo come from the undo stack; listed here for the table)
