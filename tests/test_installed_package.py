@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import site
 import subprocess
 import sys
@@ -31,9 +32,18 @@ def run(*command, cwd: Path, env: dict | None = None, timeout: int = 600) -> sub
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> dict:
     work = tmp_path_factory.mktemp("installed")
+    # Built from a copy of the sources: a build in the checkout would leave build/ behind, whose
+    # stale files a later wheel could pick up.
+    source = work / "source"
+    skip = shutil.ignore_patterns("__pycache__", "*.egg-info", "build")
+    source.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(REPO_ROOT / name, source / name)
+    for package in ("amd_core", "amd_studio"):
+        shutil.copytree(REPO_ROOT / package, source / package, ignore=skip)
     wheels = work / "wheels"
     run(sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--quiet",
-        "--wheel-dir", wheels, REPO_ROOT, cwd=work)
+        "--wheel-dir", wheels, source, cwd=work)
     (wheel,) = wheels.glob("amd_studio-*.whl")
     venv = work / "venv"
     run(sys.executable, "-m", "venv", "--without-pip", venv, cwd=work)
