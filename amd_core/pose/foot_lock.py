@@ -42,7 +42,10 @@ class FootLockSettings:
     ankle_height: float = 0.15  # metres above the floor: ankles sit about 0.1 m up when planted
     toe_height: float = 0.07
     max_speed: float = 0.9  # m/s on the ground plane: HumanML3D's contact rule (0.002 m^2 a frame at 20 fps)
-    ease_frames: int = 4  # frames to blend in before a contact and out after it
+    ease_frames: int = 4  # frames to blend in before a contact and out after it (at least)
+    max_ease_frames: int = 12  # ... and at most, however far the foot is taken from its path
+    blend_speed: float = 1.0  # m/s the blend may add to the foot's own speed, within those bounds
+    fps: float = 20.0
     min_frames: int = 2  # shorter contacts are not held
     gap_frames: int = 2  # gaps of at most this many frames inside a contact are closed
     floor_height: float = 0.0
@@ -145,7 +148,7 @@ def _pin_targets(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Blend weight (F,) and target positions (F, 3) of one joint, held during its contacts.
 
-    A contact is held where it landed (the mean of its first third, so one noisy frame does not
+    A contact is held where it landed (the mean of its first fifth, so one noisy frame does not
     decide); one that drifts further than `max_drift` on the ground (a long stand in which the
     body wanders), or that the `hip` track moves further than `radius` from, is held piecewise,
     each piece where it began, with a smootherstep between. Around a contact the offset from the motion to
@@ -167,17 +170,24 @@ def _pin_targets(
         inside[start:stop] = True
         held[start:stop] = anchors
         arrive, leave = anchors[0] - track[start], anchors[-1] - track[stop - 1]
-        for step in range(1, ease + 1):  # smootherstep ramps outside the contact
-            value = _smootherstep(1.0 - step / (ease + 1))
-            if start - step >= 0:
-                weights[start - step] += value
-                offset[start - step] += value * arrive
-            if stop - 1 + step < frames:
-                weights[stop - 1 + step] += value
-                offset[stop - 1 + step] += value * leave
+        for edge, shift, direction in ((start, arrive, -1), (stop - 1, leave, +1)):
+            length = _blend_frames(shift, settings)
+            for step in range(1, length + 1):  # smootherstep ramps outside the contact
+                frame = edge + direction * step
+                if 0 <= frame < frames:
+                    value = _smootherstep(1.0 - step / (length + 1))
+                    weights[frame] += value
+                    offset[frame] += value * shift
     pinned = np.where(inside[:, None], held, track + offset)
     weights = np.where(inside, 1.0, np.minimum(weights, 1.0))
     return weights, pinned
+
+
+def _blend_frames(shift: np.ndarray, settings: FootLockSettings) -> int:
+    """Frames to fade an offset over: `ease_frames`, longer for a large one, so the foot gains
+    at most `blend_speed` from the fade (a smootherstep's peak rate is 1.875 times its mean)."""
+    needed = 1.875 * float(np.linalg.norm(shift)) * settings.fps / settings.blend_speed
+    return int(min(max(settings.ease_frames, np.ceil(needed)), settings.max_ease_frames))
 
 
 def _piecewise_anchors(track: np.ndarray, max_drift: float, ease: int, hip: np.ndarray | None,
@@ -217,9 +227,15 @@ def _within_reach(hip: np.ndarray, joint: np.ndarray, target: np.ndarray, reach:
     return joint + fraction[:, None] * v
 
 
-def _heel_raised(hip, toe, ankle, foot: float, limit: np.ndarray) -> np.ndarray:
-    """The ankle target, turned about the toe until it lies within `limit` of the hip."""
-    far = np.linalg.norm(ankle - hip, axis=-1) > limit
+def _heel_raised(hip, toe, ankle, foot: float, limit: np.ndarray, margin: float = 0.03) -> np.ndarray:
+    """The ankle target, turned about the toe until it lies within `limit` of the hip.
+
+    The limit is approached softly over the last `margin` metres (an exponential knee), so the
+    heel starts to rise smoothly instead of at once when the leg comes to its full length.
+    """
+    reach = np.linalg.norm(ankle - hip, axis=-1)
+    soft = np.where(reach > limit - margin, limit - margin * np.exp(-(reach - limit + margin) / margin), reach)
+    far = soft < reach - 1e-9
     if not far.any():
         return ankle
     to_hip = hip - toe
@@ -228,7 +244,7 @@ def _heel_raised(hip, toe, ankle, foot: float, limit: np.ndarray) -> np.ndarray:
     want = ankle - toe
     across = want - np.sum(want * along, -1, keepdims=True) * along
     across = across / np.maximum(np.linalg.norm(across, axis=-1, keepdims=True), 1e-9)
-    cosine = np.clip((distance[:, 0] ** 2 + foot**2 - limit**2) / (2 * distance[:, 0] * foot), -1.0, 1.0)
+    cosine = np.clip((distance[:, 0] ** 2 + foot**2 - soft**2) / (2 * distance[:, 0] * foot), -1.0, 1.0)
     raised = toe + foot * (cosine[:, None] * along + np.sqrt(1.0 - cosine**2)[:, None] * across)
     return np.where(far[:, None], raised, ankle)
 
@@ -265,8 +281,14 @@ def _two_bone_ik(world, positions, offsets, leg, ankle_target, toe_target) -> No
 
 
 def _landing(piece: np.ndarray) -> np.ndarray:
-    """Where a contact holds its joint: where it landed (the mean of its first third)."""
-    return piece[: max(len(piece) // 3, 1)].mean(axis=0, keepdims=True)
+    """Where a contact holds its joint: where it landed (the mean of its first fifth)."""
+    return piece[: max(len(piece) // LANDING_SHARE, 1)].mean(axis=0, keepdims=True)
+
+
+# A fifth: far enough into the contact that one noisy frame does not decide, near enough to
+# the landing that a foot sliding on is not taken forward before it arrives (a third did, and
+# the heel then rose over the last frames of the swing, a jerk of twice the motion's own).
+LANDING_SHARE = 5
 
 
 def _smootherstep(x: float) -> float:
