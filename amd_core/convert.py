@@ -30,7 +30,7 @@ from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.features import FEATURE_DIM, features_to_joints, joints_to_features
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS
 
-HUMANML3D_FPS = 20.0
+from amd_core.motion_format import FPS as HUMANML3D_FPS
 Target = Literal["joints", "features"]
 
 

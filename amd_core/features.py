@@ -29,7 +29,7 @@ from amd_core.skeleton import (
     retarget_to_target,
 )
 
-FEATURE_DIM = 263
+from amd_core.motion_format import FEATURE_DIM
 FOOT_CONTACT_THRESHOLD = 0.002  # squared metres per frame, HumanML3D's feet_thre
 
 
@@ -42,7 +42,7 @@ class FeatureLayout:
     ric = slice(4, 67)
     rot6d = slice(67, 193)
     local_vel = slice(193, 259)
-    foot_contact = slice(259, 263)
+    foot_contact = slice(259, FEATURE_DIM)
 
     PART_NAMES = ("root_rot_vel", "root_lin_vel", "root_y", "ric", "rot6d", "local_vel", "foot_contact")
 

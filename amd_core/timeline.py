@@ -18,10 +18,15 @@ import numpy as np
 from psygnal import Signal
 
 from amd_core.errors import InvalidInputError
-from amd_core.generation.requests import MAX_FRAMES, MIN_FRAMES
+from amd_core.motion_format import (  # noqa: F401 - FPS and the frame range are read from here too
+    FEATURE_DIM,
+    FPS,
+    MAX_FRAMES,
+    MIN_FRAMES,
+    check_frames,
+    check_prompt,
+)
 
-FEATURE_DIM = 263
-FPS = 20
 # Shown (and used for layout) while a segment on "auto" has no prediction yet: 6 seconds.
 FALLBACK_FRAMES = 120
 DEFAULT_MODEL = "default"
@@ -173,23 +178,6 @@ class TimelineState:
 
     segments: tuple[Segment, ...]
     settings: Settings
-
-
-def check_frames(frames: int) -> int:
-    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)):
-        raise InvalidInputError(f"frames must be a whole number, got {frames!r}")
-    if not MIN_FRAMES <= frames <= MAX_FRAMES:
-        raise InvalidInputError(
-            f"frames must lie in {MIN_FRAMES}..{MAX_FRAMES} ({MIN_FRAMES / FPS:g} s to "
-            f"{MAX_FRAMES / FPS:g} s at {FPS} fps), got {frames}; use None for auto"
-        )
-    return int(frames)
-
-
-def check_prompt(prompt: str) -> str:
-    if not isinstance(prompt, str) or not prompt.strip():
-        raise InvalidInputError("a segment needs a prompt: describe the motion, e.g. 'a person walks forward'")
-    return prompt.strip()
 
 
 def _invalidated(segment: Segment) -> Segment:

@@ -23,6 +23,7 @@ import numpy as np
 
 from amd_core.audio.loading import SUPPORTED_SUFFIXES
 from amd_core.errors import FileFormatError
+from amd_core.resampling import resample_uniform
 
 MUSIC_ID = re.compile(r"(?:^|_)(m[A-Z]{2}\d+)(?:_|$)")
 
@@ -84,9 +85,4 @@ def resample_joints(joints: np.ndarray, source_fps: float, target_fps: float) ->
     """Linear resampling of joint positions in time."""
     if source_fps == target_fps:
         return np.asarray(joints, dtype=np.float64)
-    duration = (len(joints) - 1) / source_fps
-    times = np.arange(0, duration + 1e-9, 1.0 / target_fps)
-    source = np.arange(len(joints)) / source_fps
-    flat = joints.reshape(len(joints), -1)
-    out = np.stack([np.interp(times, source, flat[:, k]) for k in range(flat.shape[1])], axis=1)
-    return out.reshape(len(times), *joints.shape[1:])
+    return resample_uniform(joints, source_fps, target_fps)

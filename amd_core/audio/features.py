@@ -14,7 +14,7 @@ import numpy as np
 
 from amd_core.audio.loading import Audio
 
-MUSIC_FEATURE_DIM = 438
+from amd_core.motion_format import MUSIC_DIM as MUSIC_FEATURE_DIM
 HOP_LENGTH = 512
 TEMPOGRAM_BINS = 384
 

@@ -21,7 +21,7 @@ from amd_core.audio.features import MusicAnalysis, music_features
 from amd_core.audio.loading import Audio, load_audio
 from amd_core.errors import InvalidInputError
 
-FPS = 20.0
+from amd_core.motion_format import FPS
 
 
 @dataclass(frozen=True, eq=False)

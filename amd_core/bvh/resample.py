@@ -6,15 +6,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from amd_core.errors import InvalidInputError
+from amd_core.resampling import frame_times, resample_linear, resample_uniform
 
 
 def resampled_times(frames: int, source_fps: float, target_fps: float) -> np.ndarray:
     """Times (seconds) of the output frames: k / target_fps up to the clip's last frame, never past it."""
     if not (source_fps > 0 and target_fps > 0):
         raise InvalidInputError(f"frame rates must be positive, got {source_fps} and {target_fps}")
-    duration = (frames - 1) / source_fps
-    count = int(np.floor(duration * target_fps + 1e-6)) + 1  # 1e-6: 9.95 s at 20 fps is exact
-    return np.minimum(np.arange(count) / target_fps, duration)
+    return frame_times(0.0, (frames - 1) / source_fps, target_fps)
 
 
 def resample_motion(
@@ -36,21 +35,12 @@ def resample_motion(
     for joint in range(joints):
         slerp = Slerp(source_times, Rotation.from_quat(local_rotations[:, joint], scalar_first=True))
         rotations[:, joint] = slerp(times).as_quat(scalar_first=True)
-    positions = np.stack([np.interp(times, source_times, root_positions[:, k]) for k in range(3)], -1)
-    return rotations, positions
+    return rotations, resample_linear(root_positions, source_times, times)
 
 
 def resample_positions(positions: np.ndarray, source_fps: float, target_fps: float) -> np.ndarray:
     """Joint positions (F, J, 3) -> the same at `target_fps`, linearly interpolated in time."""
-    frames = positions.shape[0]
-    if frames == 0:
-        raise InvalidInputError("cannot resample a motion with no frames")
-    source_times = np.arange(frames) / source_fps
-    times = resampled_times(frames, source_fps, target_fps)
-    flat = positions.reshape(frames, -1)
-    return np.stack([np.interp(times, source_times, flat[:, k]) for k in range(flat.shape[1])], -1).reshape(
-        (len(times),) + positions.shape[1:]
-    )
+    return resample_uniform(positions, source_fps, target_fps)
 
 
 def resample_bvh_positions(motion, target_fps: float) -> np.ndarray:

@@ -39,7 +39,7 @@ from amd_core.errors import AmdError, CheckpointError, InvalidInputError
 
 DENOISER_PREFIX = "denoiser."
 DURATION_PREFIX = "duration."
-SUPPORTED_FPS = 20
+from amd_core.motion_format import FPS as SUPPORTED_FPS
 
 
 def content_hash(config: CheckpointConfig) -> str:

@@ -43,7 +43,7 @@ from amd_core.data import bandai, deepmimic
 from amd_core.data.captions import captions_for_clip, clip_seed
 from amd_core.data.clips import TARGET_FPS, SourceClip
 from amd_core.data.mirror import mirror_caption, mirror_joints, mirror_label, mirrored_name
-from amd_core.data.pairs import Pair, Segment, write_pairs
+from amd_core.data.pairs import MotionSpan, Pair, write_pairs
 from amd_core.data.pos_tags import token_string
 from amd_core.data.splits import SPLIT_NAMES, split_clips
 from amd_core.data.statistics import mean_and_std
@@ -245,7 +245,7 @@ def _window_pairs(clip: SourceClip, motion: ConvertedMotion, captions: list[str]
     if clip.content not in REPETITIVE_CONTENTS or motion.rows < 2 * MIN_FRAMES:
         return []
     chain = window_chain(motion.rows, _rng(seed, "windows", clip.name))
-    segments = [Segment(clip.name, start, end, tuple(captions)) for start, end in chain]
+    segments = [MotionSpan(clip.name, start, end, tuple(captions)) for start, end in chain]
     return [Pair("window", split, a, b) for a, b in zip(segments[:-1], segments[1:])]
 
 
@@ -370,8 +370,8 @@ def _build(
         _write_motion(out, motion)
         _write_texts(out, motion.name, [(captions[first], 0, seam), (captions[second], seam, motion.rows)])
         pairs.append(
-            Pair("transition", split, Segment(motion.name, 0, seam, tuple(captions[first])),
-                 Segment(motion.name, seam, motion.rows, tuple(captions[second])))
+            Pair("transition", split, MotionSpan(motion.name, 0, seam, tuple(captions[first])),
+                 MotionSpan(motion.name, seam, motion.rows, tuple(captions[second])))
         )
     write_pairs(out / "pairs.jsonl", pairs)
 

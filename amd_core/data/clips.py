@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from amd_core.errors import InvalidInputError
-
-TARGET_FPS = 20.0  # HumanML3D's frame rate
+from amd_core.motion_format import FPS as TARGET_FPS  # HumanML3D's frame rate
+from amd_core.resampling import frame_times, resample_linear
 
 
 @dataclass(frozen=True)
@@ -39,13 +39,7 @@ def resample_at_times(positions: np.ndarray, times: np.ndarray, target_fps: floa
         raise InvalidInputError("times must be one increasing time in seconds per frame, at least two")
     if not target_fps > 0:
         raise InvalidInputError(f"the frame rate must be positive, got {target_fps}")
-    # A frame time printed as 0.0333333 must not lose the last frame to rounding.
-    count = int(np.floor((times[-1] - times[0]) * target_fps + 1e-6)) + 1
-    wanted = times[0] + np.arange(count) / target_fps
-    upper = np.clip(np.searchsorted(times, wanted - 1e-9, side="right"), 1, len(times) - 1)
-    lower = upper - 1
-    weight = np.clip((wanted - times[lower]) / (times[upper] - times[lower]), 0.0, 1.0)[:, None, None]
-    return positions[lower] * (1.0 - weight) + positions[upper] * weight
+    return resample_linear(positions, times, frame_times(times[0], times[-1], target_fps))
 
 
 def resample_positions(positions: np.ndarray, source_fps: float, target_fps: float = TARGET_FPS) -> np.ndarray:

@@ -21,10 +21,9 @@ import numpy as np
 
 from amd_core.data.pairs import Pair, read_pairs
 from amd_core.errors import FileFormatError, InvalidInputError
-from amd_core.features import FEATURE_DIM
+from amd_core.motion_format import FEATURE_DIM, FPS
 from amd_core.normalizer import Normalizer
 
-FPS = 20.0
 REQUIRED = ("new_joint_vecs", "texts", "Mean.npy", "Std.npy")
 SPLIT_FILES = ("train.txt", "val.txt", "test.txt")
 

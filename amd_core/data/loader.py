@@ -27,8 +27,7 @@ from amd_core.data.folder import Caption, HumanML3DFolder
 from amd_core.data.pairs import PAIR_KINDS, Pair
 from amd_core.errors import FileFormatError, InvalidInputError
 
-MIN_FRAMES = 40
-MAX_FRAMES = 196
+from amd_core.motion_format import MAX_FRAMES, MIN_FRAMES
 UNIT_FRAMES = 4
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from amd_core.errors import FileFormatError, InvalidInputError
 
-FPS = 20.0
+from amd_core.motion_format import FPS, MUSIC_DIM
 MUSIC_FILE = "music.jsonl"
 FEATURES_FOLDER = "music_features"
 AUDIO_FOLDER = "music"
@@ -275,8 +275,8 @@ def load_track_features(folder: str | Path, track: MusicTrack) -> np.ndarray:
     if not path.is_file():
         raise FileFormatError(path, f"missing: {MUSIC_FILE} lists it; rebuild with `amd data music`")
     features = np.load(path, allow_pickle=False)
-    if features.ndim != 2 or features.shape[1] != 438:
-        raise FileFormatError(path, f"expected (rows, 438) music features, got {features.shape}")
+    if features.ndim != 2 or features.shape[1] != MUSIC_DIM:
+        raise FileFormatError(path, f"expected (rows, {MUSIC_DIM}) music features, got {features.shape}")
     return features.astype(np.float32)
 
 

@@ -30,8 +30,11 @@ PAIR_KINDS = ("window", "transition")
 
 
 @dataclass(frozen=True)
-class Segment:
-    """A half-open range [start, end) of one motion file's feature rows, with its captions."""
+class MotionSpan:
+    """A half-open range [start, end) of one motion file's feature rows, with its captions.
+
+    (The timeline's prompt segment is `amd_core.timeline.Segment`; this is a stretch of data.)
+    """
 
     motion: str
     start: int
@@ -52,8 +55,8 @@ class Pair:
 
     kind: str
     split: str
-    previous: Segment
-    current: Segment
+    previous: MotionSpan
+    current: MotionSpan
 
     def to_json(self) -> dict:
         return {"kind": self.kind, "split": self.split, "previous": self.previous.to_json(), "current": self.current.to_json()}
@@ -64,11 +67,11 @@ def write_pairs(path: Path, pairs: Iterable[Pair]) -> None:
     Path(path).write_text("".join(line + "\n" for line in lines), encoding="utf-8")
 
 
-def _segment(entry: object, path: Path, line: int, which: str) -> Segment:
+def _span(entry: object, path: Path, line: int, which: str) -> MotionSpan:
     if not isinstance(entry, dict):
         raise FileFormatError(path, f"{which!r} must be an object with motion, start, end and captions", line=line)
     try:
-        segment = Segment(str(entry["motion"]), int(entry["start"]), int(entry["end"]), tuple(str(c) for c in entry["captions"]))
+        segment = MotionSpan(str(entry["motion"]), int(entry["start"]), int(entry["end"]), tuple(str(c) for c in entry["captions"]))
     except (KeyError, TypeError, ValueError) as error:
         raise FileFormatError(path, f"{which!r} needs motion, start, end and captions ({error})", line=line) from None
     if not 0 <= segment.start < segment.end:
@@ -93,7 +96,7 @@ def read_pairs(path: Path) -> list[Pair]:
         if kind not in PAIR_KINDS:
             raise FileFormatError(path, f"kind must be one of {', '.join(PAIR_KINDS)}, not {kind!r}", line=number)
         pairs.append(
-            Pair(kind, str(entry.get("split", "")), _segment(entry.get("previous"), path, number, "previous"),
-                 _segment(entry.get("current"), path, number, "current"))
+            Pair(kind, str(entry.get("split", "")), _span(entry.get("previous"), path, number, "previous"),
+                 _span(entry.get("current"), path, number, "current"))
         )
     return pairs

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-MIN_FRAMES = 40
-MAX_FRAMES = 196
+from amd_core.motion_format import MAX_FRAMES, MIN_FRAMES
 
 # Contents where any window of the clip is described by the clip's captions.
 REPETITIVE_CONTENTS = frozenset(

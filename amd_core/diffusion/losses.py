@@ -32,6 +32,7 @@ from amd_core.errors import InvalidInputError
 from amd_core.features import FeatureLayout
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
+from amd_core.motion_format import FEATURE_DIM
 from amd_core.skeleton import FOOT_JOINTS
 
 LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate")
@@ -100,9 +101,9 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                       weights: LossWeights = LossWeights(),
                       stats: FeatureStatistics | None = None) -> dict[str, torch.Tensor]:
     """The named terms of Eq. 8-12 (and foot_skate, with `stats`) and their weighted total, over valid frames only."""
-    if pred.shape != target.shape or pred.shape[-1] != 263:
+    if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
         raise InvalidInputError(
-            f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, 263)")
+            f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, {FEATURE_DIM})")
     if frame_mask.shape != pred.shape[:2]:
         raise InvalidInputError(f"frame_mask {tuple(frame_mask.shape)} must be {tuple(pred.shape[:2])}")
     weight = frame_mask.to(torch.float32)

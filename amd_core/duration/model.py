@@ -23,13 +23,14 @@ import torch
 from torch import nn
 
 from amd_core.errors import InvalidInputError
+from amd_core.motion_format import MAX_FRAMES
 
 FRAMES_PER_UNIT = 4
 MIN_UNITS = 10
 MAX_UNITS = 50
 NUM_CLASSES = MAX_UNITS - MIN_UNITS + 1  # 41
 MIN_FRAMES = MIN_UNITS * FRAMES_PER_UNIT  # 40
-DEFAULT_MAX_FRAMES = 196
+DEFAULT_MAX_FRAMES = MAX_FRAMES
 # The length each class stands for, in frames: 40, 44, ..., 200.
 CLASS_FRAMES = np.arange(MIN_UNITS, MAX_UNITS + 1) * FRAMES_PER_UNIT
 

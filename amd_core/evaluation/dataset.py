@@ -31,8 +31,7 @@ from amd_core.data.mirror import mirror_label
 from amd_core.errors import FileFormatError, InvalidInputError
 from amd_core.text.encoder import TextEncoder
 
-MIN_FRAMES = 40
-MAX_FRAMES = 196
+from amd_core.motion_format import MAX_FRAMES, MIN_FRAMES
 SPLITS = ("train", "val", "test")
 _LABELLED_NAME = re.compile(r"^(mirror-)?dataset-\d+_([^_]+)_[^_]+_\d+$")
 _TEXT_CHUNK = 256

@@ -37,7 +37,7 @@ from amd_core.audio.beats import beat_align_score, motion_beats
 from amd_core.errors import InvalidInputError
 from amd_core.evaluation.metrics import Interval, confidence_interval, frechet_distance
 
-FPS = 20.0
+from amd_core.motion_format import FPS
 SHUFFLE_BLOCK_FRAMES = 10
 
 # Joint indices (SMPL-22).

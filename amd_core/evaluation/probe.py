@@ -40,7 +40,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from amd_core.errors import InvalidInputError
 
-FPS = 20.0
+from amd_core.motion_format import FPS
 
 # SMPL-22 joints the probe reads.
 PELVIS, L_HIP, R_HIP, L_ANKLE, R_ANKLE, SPINE3, L_FOOT, R_FOOT, NECK, HEAD = 0, 1, 2, 7, 8, 9, 10, 11, 12, 15

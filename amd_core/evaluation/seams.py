@@ -22,7 +22,7 @@ import numpy as np
 from amd_core.errors import InvalidInputError
 from amd_core.skeleton import FOOT_JOINTS, NUM_JOINTS
 
-FPS = 20
+from amd_core.motion_format import FPS
 SEAM_WINDOW = 10                # frames either side of the seam (half a second)
 SKATE_DISTANCE = 0.025          # metres a contact-labelled foot may slide in one frame
 PENETRATION_TOLERANCE = 0.02    # metres below the floor that count as sinking

@@ -25,7 +25,7 @@ from amd_core.errors import InvalidInputError
 from amd_core.pose import RigidMotion
 
 FORMATS = (".bvh", ".glb", ".fbx", ".npy")
-HUMANML3D_FPS = 20.0
+from amd_core.motion_format import FPS as HUMANML3D_FPS
 
 
 @dataclass(frozen=True)

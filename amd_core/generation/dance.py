@@ -21,9 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from amd_core.errors import InvalidInputError
-from amd_core.generation.requests import MAX_FRAMES, MIN_FRAMES, SegmentRequest
-
-FPS = 20.0
+from amd_core.generation.requests import SegmentRequest
+from amd_core.motion_format import FPS, MAX_FRAMES, MIN_FRAMES
 DEFAULT_SEGMENT_SECONDS = 6.0
 
 

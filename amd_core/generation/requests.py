@@ -12,32 +12,14 @@ import numpy as np
 
 from amd_core.duration import DurationEstimate
 from amd_core.errors import InvalidInputError
+from amd_core.motion_format import (  # noqa: F401 - importable from here as before
+    MAX_FRAMES,
+    MIN_FRAMES,
+    MUSIC_DIM,
+    check_frames,
+    check_prompt,
+)
 from amd_core.stage import Mark
-
-MIN_FRAMES = 40
-MAX_FRAMES = 196
-
-
-def check_frames(frames: int | None) -> int | None:
-    if frames is None:
-        return None
-    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)):
-        raise InvalidInputError(f"frames must be a whole number or 'auto', got {frames!r}")
-    if not MIN_FRAMES <= int(frames) <= MAX_FRAMES:
-        raise InvalidInputError(
-            f"frames must lie in {MIN_FRAMES}..{MAX_FRAMES} (2 to 9.8 seconds at 20 fps), got {frames}; "
-            "split a longer motion into several segments"
-        )
-    return int(frames)
-
-
-def check_prompt(prompt: str) -> str:
-    if not isinstance(prompt, str) or not prompt.strip():
-        raise InvalidInputError("the prompt is empty: describe the motion, e.g. 'a person walks forward'")
-    return prompt.strip()
-
-
-MUSIC_DIM = 438
 
 
 @dataclass(frozen=True)

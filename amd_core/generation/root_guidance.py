@@ -31,7 +31,7 @@ from amd_core.normalizer import Normalizer
 from amd_core.rotations import qrot, yaw_quaternion
 from amd_core.stage import Mark
 
-FPS = 20
+from amd_core.motion_format import FPS
 MAX_SPEED = 3.0          # m/s, a brisk run: farther marks are clipped to what this reaches
 FADE_IN_FRAMES = 10      # frames at the start of a segment the guidance never moves
 TRAVELLING = 0.02        # metres per frame (0.4 m/s) from which the body fully turns with its path

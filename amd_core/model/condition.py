@@ -37,6 +37,7 @@ import torch
 
 from amd_core.errors import InvalidInputError
 from amd_core.model.config import DenoiserConfig
+from amd_core.motion_format import FEATURE_DIM
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ class DenoiserCondition:
         prev_motion: torch.Tensor | None = None,
         prev_mask: torch.Tensor | None = None,
         has_past: torch.Tensor | None = None,
-        feature_dim: int = 263,
+        feature_dim: int = FEATURE_DIM,
         music: torch.Tensor | None = None,
         has_music: torch.Tensor | None = None,
         has_text: torch.Tensor | None = None,

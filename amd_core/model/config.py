@@ -25,13 +25,14 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from amd_core.errors import InvalidInputError
+from amd_core.motion_format import FEATURE_DIM, MAX_FRAMES
 
 ACTIVATIONS = ("gelu", "relu", "silu")
 
 
 @dataclass(frozen=True)
 class DenoiserConfig:
-    feature_dim: int = 263
+    feature_dim: int = FEATURE_DIM
     text_dim: int = 384
     latent_dim: int = 256
     num_layers: int = 4
@@ -39,7 +40,7 @@ class DenoiserConfig:
     ff_dim: int = 1024
     dropout: float = 0.1
     activation: str = "gelu"
-    max_frames: int = 196
+    max_frames: int = MAX_FRAMES
     max_past_frames: int = 40
     text_mask_prob: float = 0.1
     cond_drop_prob: float = 0.1

@@ -16,6 +16,7 @@ import numpy as np
 
 from amd_core.data.folder import Caption, parse_caption_line
 from amd_core.errors import FileFormatError, InvalidInputError
+from amd_core.motion_format import FEATURE_DIM
 from amd_core.normalizer import Normalizer
 from amd_core.training.batches import Clip, ClipPair, SegmentPool
 
@@ -59,8 +60,8 @@ def _clips_of(folder: Path, name: str, normalizer: Normalizer, min_frames: int) 
     if not motion_path.is_file() or not text_path.is_file():
         return []
     motion = np.load(motion_path).astype(np.float32)
-    if motion.ndim != 2 or motion.shape[1] != 263:
-        raise FileFormatError(motion_path, f"expected (frames, 263) features, got shape {motion.shape}")
+    if motion.ndim != 2 or motion.shape[1] != FEATURE_DIM:
+        raise FileFormatError(motion_path, f"expected (frames, {FEATURE_DIM}) features, got shape {motion.shape}")
     normalised = normalizer.normalize(motion).astype(np.float32)
     whole: list[str] = []
     spans: dict[tuple[int, int], list[str]] = {}

@@ -16,6 +16,7 @@ import numpy as np
 
 from amd_core.errors import InvalidInputError
 from amd_core.generation.requests import SegmentRequest, SegmentResult
+from amd_core.motion_format import FEATURE_DIM
 from amd_core.timeline import Segment, Timeline
 
 
@@ -110,5 +111,5 @@ def plan_generation(
                 f"{'unlock it or ' if segment.locked else ''}generate it as well"
             )
     prefix_rows = [s.take.features for s in segments[: max(first - 1, 0)] if s.take is not None]
-    prefix = np.concatenate(prefix_rows, axis=0) if prefix_rows else np.zeros((0, 263), np.float32)
+    prefix = np.concatenate(prefix_rows, axis=0) if prefix_rows else np.zeros((0, FEATURE_DIM), np.float32)
     return GenerationPlan(tuple(steps), prefix)
