@@ -151,34 +151,56 @@ def _pin_targets(
     A contact is held where it landed (the mean of its first fifth, so one noisy frame does not
     decide); one that drifts further than `max_drift` on the ground (a long stand in which the
     body wanders), or that the `hip` track moves further than `radius` from, is held piecewise,
-    each piece where it began, with a smootherstep between. Around a contact the offset from the motion to
-    the pin, frozen at the contact's first and last frame, eases in and out (inertialization):
-    the foot keeps its own swing and only the small offset fades, so a foot that swings away
-    fast is not dragged after it.
+    each piece where it began, with a smootherstep between. Around a contact the offset from the
+    motion to the pin, frozen at the contact's first and last frame, eases in and out
+    (inertialization): the foot keeps its own swing and only the offset fades, so a foot that
+    swings away fast is not dragged after it; between two contacts too close for both fades
+    the one offset cross-fades into the other over the gap.
     """
     frames = len(track)
-    ease = settings.ease_frames
     weights = np.zeros(frames)
     offset = np.zeros((frames, 3))
-    inside = np.zeros(frames, dtype=bool)
-    held = np.zeros((frames, 3))
+    held = np.full((frames, 3), np.nan)
+    contacts = []
     for start, stop in _runs(contact):
         # contact on frame i means still from frame i to i + 1 (HumanML3D's rule): hold the next too
         stop = min(stop + 1, frames)
-        anchors = _piecewise_anchors(track[start:stop], settings.max_drift, ease,
+        if contacts and start <= contacts[-1][1]:
+            start = contacts[-1][1]  # touching the one before: it ends where this begins
+        if start >= stop:
+            continue
+        anchors = _piecewise_anchors(track[start:stop], settings.max_drift, settings.ease_frames,
                                      None if hip is None else hip[start:stop], radius)
-        inside[start:stop] = True
         held[start:stop] = anchors
-        arrive, leave = anchors[0] - track[start], anchors[-1] - track[stop - 1]
-        for edge, shift, direction in ((start, arrive, -1), (stop - 1, leave, +1)):
-            length = _blend_frames(shift, settings)
-            for step in range(1, length + 1):  # smootherstep ramps outside the contact
-                frame = edge + direction * step
-                if 0 <= frame < frames:
-                    value = _smootherstep(1.0 - step / (length + 1))
-                    weights[frame] += value
-                    offset[frame] += value * shift
-    pinned = np.where(inside[:, None], held, track + offset)
+        contacts.append((start, stop, anchors[0] - track[start], anchors[-1] - track[stop - 1]))
+    # Between contacts the offsets fade: the last one's out, the next one's in. Where the gap is
+    # too short for both fades, one cross-fades into the other over the whole gap instead.
+    for (before, after) in zip([None] + contacts, contacts + [None]):
+        first = 0 if before is None else before[1]
+        last = frames if after is None else after[0]
+        gap = last - first
+        if gap <= 0:
+            continue
+        leave = None if before is None else (before[3], _blend_frames(before[3], settings))
+        arrive = None if after is None else (after[2], _blend_frames(after[2], settings))
+        if leave is not None and arrive is not None and gap < leave[1] + arrive[1]:
+            for frame in range(first, last):
+                value = _smootherstep((frame - first + 1) / (gap + 1))
+                offset[frame] = (1.0 - value) * leave[0] + value * arrive[0]
+                weights[frame] = 1.0
+            continue
+        if leave is not None:
+            for step in range(1, min(leave[1], gap) + 1):
+                value = _smootherstep(1.0 - step / (leave[1] + 1))
+                offset[first + step - 1] += value * leave[0]
+                weights[first + step - 1] += value
+        if arrive is not None:
+            for step in range(1, min(arrive[1], gap) + 1):
+                value = _smootherstep(1.0 - step / (arrive[1] + 1))
+                offset[last - step] += value * arrive[0]
+                weights[last - step] += value
+    inside = ~np.isnan(held[:, 0])
+    pinned = np.where(inside[:, None], np.nan_to_num(held), track + offset)
     weights = np.where(inside, 1.0, np.minimum(weights, 1.0))
     return weights, pinned
 

@@ -89,7 +89,7 @@ def test_a_real_walk_with_synthetic_slide_is_pinned_back(shared_data, real_level
     locked = lock_feet(slid, contacts)
     after = toe_sliding(locked.joints(), contacts)
     # Measured: the real walk 14.8% over 0.25 m/s (median 0.039 m/s); slid 100% (0.39 m/s);
-    # locked 1.4% (0.000 m/s), the blends' peak jerk 958 m/s^3 against the slid clip's 974.
+    # locked 1.4% (0.000 m/s), the blends' peak jerk 981 m/s^3 against the slid clip's 974.
     assert before.share > 0.5 and before.median_speed > 0.3  # the slide is there ...
     assert after.share <= real.share and after.share <= real_level[0]  # ... and gone, to the real level
     assert after.median_speed <= real.median_speed
