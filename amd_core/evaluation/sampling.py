@@ -18,6 +18,7 @@ import torch
 
 from amd_core.diffusion.sampler import sample
 from amd_core.errors import CheckpointError, InvalidInputError
+from amd_core.generation.seams import inertialize
 from amd_core.model.condition import DenoiserCondition
 
 
@@ -28,10 +29,16 @@ class SamplingSettings:
     sampler: str = "amd"
     batch_size: int = 64
     bf16: bool = False
+    guidance_mode: str = "paper"
+    eta: float = 0.0
+    # How a continuation joins its past, as the studio joins it ("prefix" is not batched).
+    seam: str = "inertialize"
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.batch_size < 1:
             raise InvalidInputError(f"sampling needs steps >= 1 and batch_size >= 1, got {self.steps} and {self.batch_size}")
+        if self.seam not in ("none", "inertialize"):
+            raise InvalidInputError(f"batched evaluation joins seams by 'none' or 'inertialize', not {self.seam!r}")
 
 
 @dataclass(frozen=True)
@@ -92,12 +99,14 @@ def generate_segments(
         extra = _past_condition(checkpoint, [past[i] for i in chosen], table, rows, device) if with_past else {}
         cond = DenoiserCondition.create(text, int(batch_lengths.max()), lengths=batch_lengths.to(device), **extra)
         x0 = sample(model, cond, steps=settings.steps, guidance=settings.guidance, sampler=settings.sampler,
-                    generator=generator, dtype=dtype)
+                    generator=generator, dtype=dtype, eta=settings.eta, guidance_mode=settings.guidance_mode)
         if not bool(torch.isfinite(x0).all()):
             raise CheckpointError("the model produced NaN or infinite motion: the checkpoint is broken; retrain it or load another")
         features = checkpoint.normalizer.denormalize(x0.float()).cpu().numpy().astype(np.float32)
         for row, index in enumerate(chosen):
             results[index] = features[row, : int(lengths[index])]
+            if with_past and settings.seam == "inertialize":
+                results[index] = inertialize(past[index].features, results[index])
     return results  # type: ignore[return-value]
 
 

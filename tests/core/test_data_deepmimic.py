@@ -44,7 +44,8 @@ def test_the_mapping_covers_every_smpl_joint_with_weights_summing_to_one():
 
 def test_every_clip_is_converted_with_target_bones(built):
     names = (built / "all.txt").read_text().split()
-    assert len(names) == 20
+    assert len(names) == 40  # 20 clips and their mirror images
+    assert sum(n.startswith("mirror-") for n in names) == 20
     for name in names:
         joints = np.load(built / "new_joints" / f"{name}.npy").astype(np.float64)
         np.testing.assert_allclose(bone_lengths(joints), np.broadcast_to(TARGET_BONE_LENGTHS, (len(joints), 21)), atol=1e-4)
