@@ -13,6 +13,7 @@ import pytest
 from amd_core.bvh import read_bvh
 from amd_core.generation.requests import SegmentRequest, SegmentResult
 from amd_core.generation.stitching import stitch
+from amd_core.pose.pipeline import posed_motion
 from amd_core.project import find_recoveries, load_project
 from amd_core.skeleton import JOINT_NAMES
 from amd_core.timeline import SegmentState, Timeline
@@ -68,10 +69,11 @@ def test_generate_all_fills_every_segment_and_the_viewport_plays_them(generated,
     # the auto segment got the duration predictor's length, shown in the inspector
     assert timeline[2].predicted_frames == timeline[2].take.feature_rows
     assert len(timeline[2].predicted_distribution) == 41
-    # the viewport plays the stitched motion of the three takes
+    # the viewport plays the stitched motion of the three takes, on fixed bones, feet locked
     expected = stitch([held(window, i) for i in range(3)])
     assert window.motion.frames == expected.frames == timeline.total_frames()
-    np.testing.assert_array_equal(window.motion.joints, expected.joints)
+    shown = posed_motion(expected.joints, expected.features, expected.seam_frames).joints()
+    np.testing.assert_allclose(window.motion.joints, shown, atol=1e-5)
     assert window.motion.seams == (48, 88)
     assert [round(t * 20) for t in window.plots.seam_times] == [48, 88]
     assert window.playback.clock.length == expected.frames
@@ -103,7 +105,9 @@ def test_regenerating_segment_two_holds_segment_one_and_keeps_the_old_take(gener
     # and it plays from where segment 1 ends: its root path continues segment 1's
     motion = window.motion
     expected = stitch([held(window, 0), held(window, 1), held(window, 2)])
-    np.testing.assert_array_equal(motion.joints[48:88], expected.joints[48:88])
+    np.testing.assert_array_equal(motion.joints[48:88, 0], expected.joints[48:88, 0])  # the root as decoded
+    shown = posed_motion(expected.joints, expected.features, expected.seam_frames).joints()
+    np.testing.assert_allclose(motion.joints[48:88], shown[48:88], atol=1e-5)
     seam_step = np.linalg.norm(motion.joints[48, 0, [0, 2]] - motion.joints[47, 0, [0, 2]])
     velocity = np.linalg.norm(timeline[0].take.features[-1, 1:3])  # segment 1's last root step
     assert seam_step == pytest.approx(velocity, abs=1e-4)
