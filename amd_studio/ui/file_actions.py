@@ -24,10 +24,12 @@ from PySide6.QtWidgets import (
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.export import export_motion, foot_lock_available
 from amd_core.export.fbx import find_blender
+from amd_core.pose import RigidMotion
 from amd_core.project import SUFFIX, discard_autosave, load_project, save_project, write_autosave
 from amd_core.skeleton_profiles import RIGS, get_profile
 from amd_core.timeline import FPS, Timeline
 from amd_studio.ui.clip_import import imported_segment
+from amd_studio.ui.motion import build_motion
 
 RECENT_KEY = "recent_files"
 RECENT_LIMIT = 8
@@ -46,7 +48,7 @@ EXPORT_FORMATS = (  # (label, suffix, file dialog filter)
 class ExportOptions(QDialog):
     """Format, rig, frame rate, units, foot lock and range of an export."""
 
-    def __init__(self, parent=None, selected: bool = False, suffix: str = ".bvh"):
+    def __init__(self, parent=None, selected: bool = False, suffix: str = ".bvh", foot_lock: bool = True):
         super().__init__(parent)
         self.setWindowTitle("Export motion")
         self.format = QComboBox()
@@ -64,10 +66,11 @@ class ExportOptions(QDialog):
         for fps in (20, 30, 60):
             self.fps.addItem(f"{fps} fps", fps)
         self.units = QComboBox()
+        self.units.addItem("metres", "m")  # what Blender's BVH importer expects
         self.units.addItem("centimetres", "cm")
-        self.units.addItem("metres", "m")
         self.foot_lock = QCheckBox("Pin the feet while they touch the floor")
         self.foot_lock.setEnabled(foot_lock_available())
+        self.foot_lock.setChecked(foot_lock)  # the project's setting: the motion the viewport shows
         self.range = QComboBox()
         self.range.addItem("Whole timeline", False)
         self.range.addItem("Selected segment", True)
@@ -276,6 +279,19 @@ class FileActions:
     # ----- export
     def _motion_frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
         """Joints and features of the whole timeline or the selected segment."""
+        frames, features = self._frames(selected)
+        return self.window.motion.joints[frames], features
+
+    def _rigid_frames(self, selected: bool, foot_lock: bool) -> RigidMotion:
+        """The posed motion of those frames: the viewport's, or with the feet locked the other way."""
+        frames, _ = self._frames(selected)
+        motion = self.window.motion
+        if foot_lock != motion.foot_lock:
+            motion = build_motion(self.window.editor.timeline, self.window.solve_cache, foot_lock=foot_lock)
+        return motion.rigid.select(frames)
+
+    def _frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Frame indices and features of the whole timeline or the selected segment."""
         timeline = self.window.editor.timeline
         self.window.refresh_motion()  # edits of this event-loop turn may not be decoded yet
         motion = self.window.motion
@@ -295,7 +311,7 @@ class FileActions:
             )
         frames = np.concatenate([np.flatnonzero(motion.segment_index == i) for i in indices])
         features = np.concatenate([timeline[i].take.features for i in indices], axis=0)
-        return motion.joints[frames], features
+        return frames, features
 
     def export_bvh_dialog(self, selected: bool) -> None:
         self.export_dialog(selected, ".bvh")
@@ -303,7 +319,8 @@ class FileActions:
     def export_dialog(self, selected: bool = False, suffix: str = ".bvh") -> None:
         """Ask for the format, rig, rate, units, foot lock and range, then for a file name."""
         self._motion_frames(selected)  # fail before asking anything
-        options = ExportOptions(self.window, selected=selected, suffix=suffix)
+        options = ExportOptions(self.window, selected=selected, suffix=suffix,
+                                foot_lock=self.window.editor.timeline.settings.foot_lock)
         if options.exec() != QDialog.DialogCode.Accepted:
             return
         selected = bool(options.range.currentData())
@@ -314,18 +331,25 @@ class FileActions:
             self.export(path, selected, rig=options.rig.currentData(), fps=options.fps.currentData(),
                         units=options.units.currentData(), foot_lock=options.foot_lock.isChecked())
 
-    def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "cm",
-                   rig: str = "smpl", foot_lock: bool = False) -> Path | None:
+    def export_bvh(self, path: Path, selected: bool = False, fps: int = FPS, units: str = "m",
+                   rig: str = "smpl", foot_lock: bool | None = None) -> Path | None:
         return self.export(Path(path).with_suffix(".bvh"), selected, rig=rig, fps=fps, units=units,
                            foot_lock=foot_lock)
 
-    def export(self, path: Path, selected: bool = False, rig: str = "smpl", fps: int = FPS, units: str = "cm",
-               foot_lock: bool = False) -> Path | None:
-        """Write the timeline (or the selected segment) to `path`; its suffix picks the format."""
+    def export(self, path: Path, selected: bool = False, rig: str = "smpl", fps: int = FPS, units: str = "m",
+               foot_lock: bool | None = None) -> Path | None:
+        """Write the timeline (or the selected segment) to `path`; its suffix picks the format.
+
+        The file holds the motion the viewport shows, rotations and bones as they are (with
+        `foot_lock` other than the project's setting, the same takes posed the other way).
+        """
         path = Path(path)
         try:
-            joints, features = self._motion_frames(selected)
-            result = export_motion(path, joints, rig=rig, fps=fps, units=units, foot_lock=foot_lock,
+            if foot_lock is None:
+                foot_lock = self.window.editor.timeline.settings.foot_lock
+            _, features = self._frames(selected)
+            motion = self._rigid_frames(selected, foot_lock)
+            result = export_motion(path, motion, rig=rig, fps=fps, units=units, foot_lock=foot_lock,
                                    features=features)
         except (AmdError, OSError) as error:
             self.window.report_error("Export motion", error)

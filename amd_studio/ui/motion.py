@@ -65,13 +65,16 @@ def rest_pose() -> np.ndarray:
     return joints
 
 
-def build_motion(timeline: Timeline, cache: SolveCache | None = None) -> TimelineMotion:
-    """The posed motion of the timeline's takes; `cache` keeps unchanged segments' solves."""
+def build_motion(timeline: Timeline, cache: SolveCache | None = None, foot_lock: bool | None = None) -> TimelineMotion:
+    """The posed motion of the timeline's takes; `cache` keeps unchanged segments' solves.
+
+    The feet are locked as the project's settings say, or as `foot_lock` says when given.
+    """
     segments = timeline.segments
     starts = timeline.start_frames()
     lengths = [segment.display_frames for segment in segments]
     total = sum(lengths)
-    foot_lock = timeline.settings.foot_lock
+    foot_lock = timeline.settings.foot_lock if foot_lock is None else bool(foot_lock)
     segment_index = np.repeat(np.arange(len(segments)), lengths).astype(np.int64)
     joints = np.zeros((total, 22, 3), dtype=np.float32)
     contacts = np.zeros((total, 4), dtype=bool)

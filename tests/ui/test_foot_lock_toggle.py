@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from amd_core.bvh import read_bvh
 from amd_core.features import features_to_joints
 from amd_core.pose.pipeline import posed_motion
 from amd_core.project import load_project, save_project
+from amd_core.skeleton import JOINT_NAMES
 from amd_core.timeline import Take, Timeline
 
 
@@ -49,3 +51,18 @@ def test_the_toggle_switches_what_the_viewport_and_the_plots_show(make_studio, c
     window.refresh_motion()
     assert action.isChecked() and window.editor.timeline.settings.foot_lock
     np.testing.assert_allclose(window.motion.joints, locked, atol=1e-5)
+
+
+def test_exports_write_what_the_viewport_shows(make_studio, clip_timeline, tmp_path):
+    window = make_studio(clip_timeline)
+    path = window.files.export_bvh(tmp_path / "shown.bvh")  # metres, the project's foot lock
+    motion = read_bvh(path)
+    assert motion.units == "m"
+    positions = motion.positions[:, [motion.names.index(name) for name in JOINT_NAMES]]
+    assert np.abs(positions - window.motion.joints).max() < 1e-3
+    # asked for the other way, the same takes without the lock
+    features = clip_timeline[0].take.features
+    rigid = posed_motion(features_to_joints(features.astype(np.float64)), features, foot_lock=False).joints()
+    motion = read_bvh(window.files.export_bvh(tmp_path / "rigid.bvh", foot_lock=False))
+    positions = motion.positions[:, [motion.names.index(name) for name in JOINT_NAMES]]
+    assert np.abs(positions - rigid).max() < 1e-3
