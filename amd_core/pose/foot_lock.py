@@ -215,16 +215,21 @@ def _blend_frames(shift: np.ndarray, settings: FootLockSettings) -> int:
 def _piecewise_anchors(track: np.ndarray, max_drift: float, ease: int, hip: np.ndarray | None,
                        radius: float) -> np.ndarray:
     """(n, 3) held positions for one contact: where it landed, or piecewise where it drifts."""
+    count = len(track)
+    running = np.concatenate([np.zeros((1, 3)), np.cumsum(track, axis=0)])  # sums of the first k frames
     pieces, start = [], 0
-    for frame in range(1, len(track) + 1):
-        if frame < len(track):
-            landing = _landing(track[start:frame])[0]
-            drifted = np.linalg.norm((track[frame] - landing)[[0, 2]]) > max_drift
-            if hip is not None:
-                drifted = drifted or np.linalg.norm(landing - hip[frame]) > radius
-        if frame == len(track) or drifted:
-            pieces.append((start, frame))
-            start = frame
+    while start < count:
+        # where the piece that begins at `start` would hold, seen from each later frame: the
+        # mean of the first fifth of the frames before it
+        later = np.arange(start + 1, count)
+        first = np.maximum((later - start) // LANDING_SHARE, 1)
+        landing = (running[start + first] - running[start]) / first[:, None]
+        drifted = np.linalg.norm((track[later] - landing)[:, [0, 2]], axis=-1) > max_drift
+        if hip is not None:
+            drifted |= np.linalg.norm(landing - hip[later], axis=-1) > radius
+        stop = int(later[np.argmax(drifted)]) if drifted.any() else count
+        pieces.append((start, stop))
+        start = stop
     anchors = np.concatenate([np.repeat(_landing(track[a:b]), b - a, axis=0) for a, b in pieces])
     if len(pieces) > 1:  # cross-fade between neighbouring pieces over `ease` frames
         blended = anchors.copy()
