@@ -22,6 +22,7 @@ import numpy as np
 
 from amd_core.atomic_files import write_text_atomically
 from amd_core.errors import FileFormatError, InvalidInputError
+from amd_core.stage import Mark, Stage, StageReport
 from amd_core.timeline import (
     FEATURE_DIM,
     Segment,
@@ -34,7 +35,10 @@ from amd_core.timeline import (
 )
 
 FORMAT_NAME = "amdproj"
-FORMAT_VERSION = 1
+# 2: stages, marks and floor paths (segments' "mark" and "path", takes' "stage", settings'
+# "stage"). Version 1 files read as ever (no stage data); a version 1 studio refuses version 2
+# files instead of dropping their marks unseen.
+FORMAT_VERSION = 2
 SUFFIX = ".amdproj"
 # Queued/generating describe a running job, which a saved file cannot resume.
 _TRANSIENT = (SegmentState.QUEUED, SegmentState.GENERATING)
@@ -74,16 +78,22 @@ def segment_to_json(segment: Segment) -> dict[str, Any]:
         "active_take": segment.active_take,
         "source": segment.source,
         "follow_music": segment.follow_music,
-        "takes": [
-            {
-                "seed": take.seed,
-                "prompt": take.prompt,
-                "created": take.created,
-                "features": encode_features(take.features),
-            }
-            for take in segment.takes
-        ],
+        "mark": None if segment.mark is None else segment.mark.to_json(),
+        "path": [list(point) for point in segment.path],
+        "takes": [_take_to_json(take) for take in segment.takes],
     }
+
+
+def _take_to_json(take: Take) -> dict[str, Any]:
+    result: dict[str, Any] = {
+        "seed": take.seed,
+        "prompt": take.prompt,
+        "created": take.created,
+        "features": encode_features(take.features),
+    }
+    if take.stage is not None:
+        result["stage"] = take.stage.to_json()
+    return result
 
 
 def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -91,7 +101,8 @@ def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) ->
     document: dict[str, Any] = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
-        "settings": {"fps": settings.fps, "audio": settings.audio, "foot_lock": settings.foot_lock},
+        "settings": {"fps": settings.fps, "audio": settings.audio, "foot_lock": settings.foot_lock,
+                     "stage": settings.stage.to_json()},
         "checkpoint": {"name": settings.model, "hash": settings.model_hash},
         "segments": [segment_to_json(segment) for segment in timeline.segments],
     }
@@ -192,8 +203,9 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str, number: int) -> tu
             reader.notes.append(
                 f"segment {number + 1}, take {take_number + 1} held NaN or infinite numbers and was left out")
             continue
+        stage = _stage_report(reader, get(raw_take, "stage", dict, take_where, default=None), f"{take_where}.stage")
         kept[take_number] = len(takes)
-        takes.append(Take(features=features, seed=seed, prompt=prompt, created=created))
+        takes.append(Take(features=features, seed=seed, prompt=prompt, created=created, stage=stage))
     status_raw = get(raw, "status", dict, where, default={"state": "empty"})
     state_name = get(status_raw, "state", str, f"{where}.status")
     try:
@@ -228,10 +240,69 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str, number: int) -> tu
             active_take=active,
             source=get(raw, "source", (str, type(None)), where, default=None),
             follow_music=get(raw, "follow_music", bool, where, default=False),
+            mark=_mark(reader, get(raw, "mark", (dict, type(None)), where, default=None), f"{where}.mark"),
+            path=_path(reader, get(raw, "path", list, where, default=[]), f"{where}.path"),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None
     return segment, dropped
+
+
+def _numbers(reader: _Reader, raw: dict, where: str, required: tuple[str, ...],
+             optional: tuple[str, ...] = ()) -> dict[str, float | None]:
+    values: dict[str, float | None] = {}
+    for key in required + optional:
+        value = reader.get(raw, key, (int, float, type(None)) if key in optional else (int, float), where,
+                           default=None if key in optional else ...)
+        if value is not None and not np.isfinite(value):
+            raise reader.fail(f"{where}.{key} should be a finite number, got {value!r}")
+        values[key] = None if value is None else float(value)
+    return values
+
+
+def _mark(reader: _Reader, raw: dict | None, where: str) -> Mark | None:
+    if raw is None:
+        return None
+    values = _numbers(reader, raw, where, ("x", "z"), ("facing",))
+    return Mark(values["x"], values["z"], values["facing"])
+
+
+def _path(reader: _Reader, raw: list, where: str) -> tuple[tuple[float, float], ...]:
+    points = []
+    for number, point in enumerate(raw):
+        if (not isinstance(point, list) or len(point) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in point)):
+            raise reader.fail(f"{where}[{number}] should be [x, z] in metres, got {point!r}")
+        points.append((float(point[0]), float(point[1])))
+    return tuple(points)
+
+
+def _stage_report(reader: _Reader, raw: dict | None, where: str) -> StageReport | None:
+    if raw is None:
+        return None
+    values = _numbers(reader, raw, where, ("end_error",), ("facing_error_degrees", "path_deviation"))
+    return StageReport(
+        reachable=reader.get(raw, "reachable", bool, where, default=True),
+        end_error=values["end_error"],
+        facing_error_degrees=values["facing_error_degrees"],
+        path_deviation=values["path_deviation"],
+        message=reader.get(raw, "message", str, where, default=""),
+    )
+
+
+def _stage(reader: _Reader, raw: dict | None) -> Stage:
+    if raw is None:
+        return Stage()
+    default = Stage()
+    values = _numbers(reader, raw, "settings.stage", (), ("width", "depth", "x", "z"))
+    front = reader.get(raw, "front", str, "settings.stage", default="+z")
+    if front != "+z":
+        raise reader.fail(f"settings.stage.front is {front!r}; this AMD Studio puts the front edge at \"+z\"")
+    try:
+        return Stage(*(getattr(default, key) if values[key] is None else values[key]
+                       for key in ("width", "depth", "x", "z")))
+    except InvalidInputError as error:
+        raise reader.fail(f"settings.stage: {error}") from None
 
 
 def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None) -> Timeline:
@@ -255,6 +326,7 @@ def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None
         model_hash=reader.get(checkpoint, "hash", str, "checkpoint", default=""),
         audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
         foot_lock=reader.get(settings_raw, "foot_lock", bool, "settings", default=True),
+        stage=_stage(reader, reader.get(settings_raw, "stage", (dict, type(None)), "settings", default=None)),
     )
     segments: list[Segment] = []
     changed: list[int] = []

@@ -73,3 +73,110 @@ def smooth_path(points: Sequence[Sequence[float]], samples: int = PATH_SAMPLES) 
     dense = curve(np.linspace(0.0, chord[-1], samples * 4))
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=-1))])
     return np.stack([np.interp(np.linspace(0.0, arc[-1], samples), arc, dense[:, i]) for i in range(2)], axis=-1)
+
+
+DEFAULT_STAGE_WIDTH = 8.0   # metres across (along X)
+DEFAULT_STAGE_DEPTH = 6.0   # metres from the back to the front edge (along Z)
+
+
+@dataclass(frozen=True)
+class Stage:
+    """The floor a piece is blocked on: a rectangle `width` across (X) and `depth` deep (Z),
+    centred on (x, z), its front edge (downstage, toward the audience) on the +Z side: the side
+    the dancer faces where the timeline starts. By default centred where the timeline starts."""
+
+    width: float = DEFAULT_STAGE_WIDTH
+    depth: float = DEFAULT_STAGE_DEPTH
+    x: float = 0.0
+    z: float = 0.0
+
+    def __post_init__(self) -> None:
+        values = (self.width, self.depth, self.x, self.z)
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+            raise InvalidInputError(f"a stage needs finite numbers for its size and centre, got {self}")
+        if not (0.5 <= self.width <= 200.0 and 0.5 <= self.depth <= 200.0):
+            raise InvalidInputError(
+                f"a stage is 0.5 to 200 m wide and deep, got {self.width:g} x {self.depth:g} m")
+        for name in ("width", "depth", "x", "z"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    @property
+    def front_z(self) -> float:
+        """Z of the front edge (downstage)."""
+        return self.z + self.depth / 2.0
+
+    def corners(self) -> np.ndarray:
+        """(4, 2) x/z corners, the front edge's two first: (+X, front), (-X, front), (-X, back), (+X, back)."""
+        hw, hd = self.width / 2.0, self.depth / 2.0
+        return np.array([[self.x + hw, self.z + hd], [self.x - hw, self.z + hd],
+                         [self.x - hw, self.z - hd], [self.x + hw, self.z - hd]])
+
+    def distance_outside(self, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+        """How far (metres) each floor point (N, 2) lies outside the rectangle; 0 on or inside it."""
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        dx = np.maximum(np.abs(points[:, 0] - self.x) - self.width / 2.0, 0.0)
+        dz = np.maximum(np.abs(points[:, 1] - self.z) - self.depth / 2.0, 0.0)
+        return np.hypot(dx, dz)
+
+    def to_json(self) -> dict:
+        return {"width": self.width, "depth": self.depth, "x": self.x, "z": self.z, "front": "+z"}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "Stage":
+        default = cls()
+        return cls(float(data.get("width", default.width)), float(data.get("depth", default.depth)),
+                   float(data.get("x", default.x)), float(data.get("z", default.z)))
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """How close a generated segment came to its mark or path (the generator's
+    `result.extra["stage"]`), kept with the take it describes."""
+
+    reachable: bool = True
+    end_error: float = 0.0  # metres between where the segment ends and its mark (or path end)
+    facing_error_degrees: float | None = None
+    path_deviation: float | None = None  # mean metres from the path
+    message: str = ""  # why the mark was not reachable, when it was not
+
+    @classmethod
+    def from_dict(cls, data: dict | None) -> "StageReport | None":
+        if not data:
+            return None
+        optional = {key: None if data.get(key) is None else float(data[key])
+                    for key in ("facing_error_degrees", "path_deviation")}
+        return cls(bool(data.get("reachable", True)), float(data.get("end_error", 0.0)),
+                   message=str(data.get("message") or ""), **optional)
+
+    def to_json(self) -> dict:
+        result: dict = {"reachable": self.reachable, "end_error": self.end_error}
+        if self.facing_error_degrees is not None:
+            result["facing_error_degrees"] = self.facing_error_degrees
+        if self.path_deviation is not None:
+            result["path_deviation"] = self.path_deviation
+        if self.message:
+            result["message"] = self.message
+        return result
+
+    def summary(self) -> str:
+        """One line for the inspector: the errors, and the warning when the mark was out of reach."""
+        goal = "the end of its path" if self.path_deviation is not None else "its mark"
+        parts = [f"ended {self.end_error:.2f} m from {goal}"]
+        if self.facing_error_degrees is not None:
+            parts.append(f"facing off by {self.facing_error_degrees:.0f}°")
+        if self.path_deviation is not None:
+            parts.append(f"{self.path_deviation:.2f} m from its path on average")
+        text = ", ".join(parts)
+        return f"{text}. Unreachable: {self.message}" if not self.reachable and self.message else text
+
+
+def clean_path(points: Sequence[Sequence[float]] | None) -> tuple[tuple[float, float], ...]:
+    """Floor path points as a tuple of (x, z) floats; refuses what is not finite pairs."""
+    if points is None:
+        return ()
+    array = np.asarray(points, dtype=np.float64)
+    if array.size == 0:
+        return ()
+    if array.ndim != 2 or array.shape[1] != 2 or not np.isfinite(array).all():
+        raise InvalidInputError("a floor path is a list of finite (x, z) points in metres")
+    return tuple((float(x), float(z)) for x, z in array)

@@ -26,6 +26,7 @@ from amd_core.motion_format import (  # noqa: F401 - FPS and the frame range are
     check_frames,
     check_prompt,
 )
+from amd_core.stage import Mark, Stage, StageReport, clean_path
 
 # Shown (and used for layout) while a segment on "auto" has no prediction yet: 6 seconds.
 FALLBACK_FRAMES = 120
@@ -65,6 +66,8 @@ class Take:
     seed: int
     prompt: str
     created: float = field(default_factory=time.time)
+    # How close the take came to the segment's mark or path when it was made (None: it had none).
+    stage: StageReport | None = None
 
     def __post_init__(self) -> None:
         # Always a private copy: freezing the caller's array would change it under their feet.
@@ -95,6 +98,7 @@ class Take:
             self.seed == other.seed
             and self.prompt == other.prompt
             and self.created == other.created
+            and self.stage == other.stage
             and self.features.shape == other.features.shape
             and self.features.tobytes() == other.features.tobytes()
         )
@@ -125,10 +129,17 @@ class Segment:
     id: str = field(default_factory=new_segment_id)
     # Generated to the song under it (the timeline's audio track) as well as to its prompt.
     follow_music: bool = False
+    # Where on the stage the segment should end (amd_core.stage: metres in the motion's world).
+    mark: Mark | None = None
+    # Floor points (x, z) the root should pass through, in order; () for none.
+    path: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.frames is not None:
             check_frames(self.frames)
+        if self.mark is not None and not isinstance(self.mark, Mark):
+            raise InvalidInputError(f"segment {self.id}: a mark must be an amd_core.stage.Mark, got {self.mark!r}")
+        object.__setattr__(self, "path", clean_path(self.path))
         if self.active_take is not None and not 0 <= self.active_take < len(self.takes):
             raise InvalidInputError(
                 f"segment {self.id}: active take {self.active_take} does not exist "
@@ -170,6 +181,8 @@ class Settings:
     audio: str | None = None
     # Feet pinned while they touch the floor, in the viewport and in every export.
     foot_lock: bool = True
+    # The stage the piece is blocked on (size, place); marks and paths are drawn on it.
+    stage: Stage = Stage()
 
 
 @dataclass(frozen=True)
@@ -393,6 +406,28 @@ class Timeline:
         segment = self[index]
         if bool(follow) != segment.follow_music:
             self._edit_inputs(index, segment.replace(follow_music=bool(follow)))
+
+    def set_mark(self, index: int, mark: Mark | None) -> None:
+        """Where segment `index` should end on the stage (None: wherever the model takes it);
+        a new goal for its motion, so it and what continues from it go stale."""
+        if mark is not None and not isinstance(mark, Mark):
+            raise InvalidInputError(f"a mark must be an amd_core.stage.Mark, got {mark!r}")
+        segment = self[index]
+        if mark != segment.mark:
+            self._edit_inputs(index, segment.replace(mark=mark))
+
+    def set_path(self, index: int, points) -> None:
+        """The floor path (x, z points in order) segment `index` should travel; () or None for none."""
+        path = clean_path(points)
+        segment = self[index]
+        if path != segment.path:
+            self._edit_inputs(index, segment.replace(path=path))
+
+    def set_stage(self, stage: Stage) -> None:
+        """The stage's size and place (drawn, and checked against the motion; nothing goes stale)."""
+        if not isinstance(stage, Stage):
+            raise InvalidInputError(f"a stage must be an amd_core.stage.Stage, got {stage!r}")
+        self.set_settings(dataclasses.replace(self._settings, stage=stage))
 
     def set_foot_lock(self, on: bool) -> None:
         """Pin the feet on contact (the motion every view and export shows), or show them as made."""

@@ -122,16 +122,20 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         np.save(path.with_name(path.stem + "_features.npy"), stitched.features.astype(np.float32))
     else:
         from amd_core.project import save_project
+        from amd_core.stage import StageReport
         from amd_core.timeline import Segment, SegmentState, Settings, Status, Take, Timeline
 
         music = getattr(args, "music", None)
+        marks = [None] * len(results) if music is not None else parse_marks(getattr(args, "to", None), len(results))
         # A music-only segment has no prompt; the studio's segments need one to show and edit.
         segments = [
             Segment(prompt=r.prompt or MUSIC_ONLY_PROMPT, frames=frames, seed=r.seed,
                     predicted_frames=r.duration.frames if r.duration is not None else None,
-                    status=Status(SegmentState.DONE), takes=(Take(r.features, r.seed, r.prompt or MUSIC_ONLY_PROMPT),),
-                    active_take=0, follow_music=music is not None)
-            for r, frames in zip(results, parse_frames(args.frames, len(results)))
+                    status=Status(SegmentState.DONE),
+                    takes=(Take(r.features, r.seed, r.prompt or MUSIC_ONLY_PROMPT,
+                                stage=StageReport.from_dict(r.extra.get("stage"))),),
+                    active_take=0, follow_music=music is not None, mark=mark)
+            for r, frames, mark in zip(results, parse_frames(args.frames, len(results)), marks)
         ]
         settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
                             audio=str(Path(music).resolve()) if music is not None and not args.start else None,

@@ -93,7 +93,7 @@ def test_motions_may_be_written_as_lists(tmp_path: Path):
     "damage, message",
     [
         (lambda text: text[: len(text) // 2], "damaged JSON"),
-        (lambda text: text.replace('"version": 1', '"version": 99'), "newer AMD Studio"),
+        (lambda text: text.replace(f'"version": {FORMAT_VERSION}', '"version": 99'), "newer AMD Studio"),
         (lambda text: text.replace('"format": "amdproj"', '"format": "other"'), "not an AMD Studio project"),
         (lambda text: text.replace('"prompt": "then bows politely"', '"prompt": 5'), "prompt should be text"),
         (lambda text: text.replace('"state": "done"', '"state": "sleeping"', 1), "sleeping"),
