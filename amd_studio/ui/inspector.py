@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QRectF, QSize, Qt
+from PySide6.QtCore import QEvent, QObject, QRectF, QSize, Qt
 from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import (
     QCheckBox,
@@ -32,21 +32,26 @@ class DurationChart(QWidget):
         super().__init__(parent)
         self.distribution: tuple[tuple[int, float], ...] = ()
         self.chosen: int | None = None
+        self.empty_text = "predicted when generated"
         self.setMinimumHeight(44)
 
     def sizeHint(self) -> QSize:
         return QSize(220, 48)
 
-    def set_distribution(self, distribution, chosen: int | None) -> None:
-        self.distribution, self.chosen = tuple(distribution), chosen
+    def set_distribution(self, distribution, chosen: int | None, empty_text: str = "predicted when generated") -> None:
+        self.distribution, self.chosen, self.empty_text = tuple(distribution), chosen, empty_text
         self.update()
+
+    def message(self) -> str:
+        """What the chart says instead of bars ("" when it shows a distribution)."""
+        return "" if self.distribution else self.empty_text
 
     def paintEvent(self, event) -> None:
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(36, 37, 40))
         if not self.distribution:
             painter.setPen(QColor(150, 150, 150))
-            painter.drawText(self.rect(), Qt.AlignmentFlag.AlignCenter, "predicted when generated")
+            painter.drawText(self.rect(), Qt.AlignmentFlag.AlignCenter, self.empty_text)
             return
         frames = np.array([f for f, _ in self.distribution], dtype=float)
         probabilities = np.array([p for _, p in self.distribution], dtype=float)
@@ -60,6 +65,35 @@ class DurationChart(QWidget):
         painter.end()
 
 
+class FramesBox(QSpinBox):
+    """Frames of a segment. Typed values outside 40..196 reach the document, which refuses them
+    with a message (a narrower range would clamp or revert them silently); the arrows stay inside."""
+
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setRange(1, 9999)
+
+    def stepBy(self, steps: int) -> None:
+        self.setValue(min(max(self.value() + steps, MIN_FRAMES), MAX_FRAMES))
+
+
+class _KeysStayInEditors(QObject):
+    """Keys an editor uses itself (arrows, Page Up/Down, Home/End, digits) go to it, not to the
+    window's single-key shortcuts (Down: next segment, Home: go to start, ...)."""
+
+    KEYS = {Qt.Key.Key_Up, Qt.Key.Key_Down, Qt.Key.Key_PageUp, Qt.Key.Key_PageDown, Qt.Key.Key_Left,
+            Qt.Key.Key_Right, Qt.Key.Key_Home, Qt.Key.Key_End, Qt.Key.Key_Minus, Qt.Key.Key_Plus,
+            Qt.Key.Key_Equal, Qt.Key.Key_Delete, Qt.Key.Key_Space}
+
+    def eventFilter(self, watched, event) -> bool:
+        if event.type() == QEvent.Type.ShortcutOverride:
+            plain = not (event.modifiers() & (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.AltModifier))
+            if plain and (event.key() in self.KEYS or event.text().isalnum()):
+                event.accept()
+                return True
+        return False
+
+
 class Inspector(QWidget):
     def __init__(self, editor: TimelineEditor, selection: Selection, parent: QWidget | None = None):
         super().__init__(parent)
@@ -67,6 +101,8 @@ class Inspector(QWidget):
         self.selection = selection
         self._updating = False
         self._connected = None
+        # The prompt box holds text the user typed and has not applied yet.
+        self._prompt_dirty = False
 
         self.title = QLabel("No segment selected")
         self.title.setObjectName("inspectorTitle")
@@ -77,17 +113,23 @@ class Inspector(QWidget):
         self.apply_prompt = QPushButton("Apply prompt")
         self.apply_prompt.clicked.connect(self._commit_prompt)
         self.auto = QCheckBox("auto (duration predictor)")
-        self.frames = QSpinBox()
-        self.frames.setRange(MIN_FRAMES, MAX_FRAMES)
+        self.frames = FramesBox()
         self.frames.setSuffix(" frames")
         self.frames.setKeyboardTracking(False)
+        range_text = (f"{MIN_FRAMES}–{MAX_FRAMES} frames ({MIN_FRAMES / FPS:g}–{MAX_FRAMES / FPS:g} s "
+                      f"at {FPS} fps)")
+        self.frames.setToolTip(f"A segment lasts {range_text}")
+        self.frames_range = QLabel(range_text)
+        self.frames_range.setObjectName("framesRange")
         self.seconds = QLabel()
+        self.seconds.setWordWrap(True)
         self.predicted = QLabel()
         self.chart = DurationChart()
         self.seed = QSpinBox()
         self.seed.setRange(0, 2**31 - 1)
         self.seed.setKeyboardTracking(False)
-        self.locked = QCheckBox("locked (never regenerated; the next segment continues from it)")
+        self.locked = QCheckBox("locked (never regenerated)")
+        self.locked.setToolTip("A locked segment is never regenerated; the next segment continues from it")
         self.status = QLabel()
         self.status.setWordWrap(True)
         self.takes = QListWidget()
@@ -97,10 +139,11 @@ class Inspector(QWidget):
 
         frames_row = QHBoxLayout()
         frames_row.addWidget(self.frames)
-        frames_row.addWidget(self.seconds)
         form = QFormLayout()
         form.addRow("Duration", self.auto)
         form.addRow("", frames_row)
+        form.addRow("", self.frames_range)
+        form.addRow("", self.seconds)
         form.addRow("Predicted", self.predicted)
         form.addRow("", self.chart)
         form.addRow("Seed", self.seed)
@@ -115,12 +158,16 @@ class Inspector(QWidget):
         layout.addWidget(self.takes, 1)
         layout.addWidget(self.source)
 
+        self._keys_filter = _KeysStayInEditors(self)
+        for widget in (self.frames, self.seed):
+            widget.installEventFilter(self._keys_filter)
+        self.prompt.textChanged.connect(self._on_prompt_typed)
         self.auto.toggled.connect(self._commit_frames)
         self.frames.valueChanged.connect(self._commit_frames)
         self.seed.valueChanged.connect(self._commit_seed)
         self.locked.toggled.connect(self._commit_locked)
         self.takes.currentRowChanged.connect(self._commit_take)
-        selection.changed.connect(self.refresh)
+        selection.changed.connect(self._on_selection_changed)
         self.bind_timeline()
 
     def bind_timeline(self) -> None:
@@ -129,7 +176,31 @@ class Inspector(QWidget):
         self._connected = self.editor.timeline
         self._connected.changed.connect(self._on_changed)
         self._shown: Segment | None = None
+        self._prompt_dirty = False
         self.refresh()
+
+    def _on_prompt_typed(self) -> None:
+        if not self._updating:
+            self._prompt_dirty = True
+
+    def _on_selection_changed(self) -> None:
+        self.apply_pending_prompt()
+        self.refresh()
+
+    def apply_pending_prompt(self) -> None:
+        """Apply text typed in the prompt box to the segment it was typed for, saying so; typed
+        text is never dropped without a word when the inspector moves to another segment."""
+        shown, text = self._shown, self.prompt.toPlainText()
+        self._prompt_dirty, dirty = False, self._prompt_dirty
+        if not dirty or shown is None or text.strip() == shown.prompt:
+            return
+        try:
+            index = self.editor.timeline.index_of(shown.id)
+            self.editor.set_prompt(index, text)
+        except AmdError as error:
+            self.window().statusBar().showMessage(f"The edited prompt was not applied: {error}", 8000)
+            return
+        self.window().statusBar().showMessage(f"Applied the edited prompt to segment {index + 1}", 6000)
 
     def _on_changed(self) -> None:
         index, segment = self._segment()
@@ -148,7 +219,7 @@ class Inspector(QWidget):
 
     def refresh(self) -> None:
         index, segment = self._segment()
-        self._shown = segment
+        previous, self._shown = self._shown, segment
         self._updating = True
         try:
             widgets = (self.prompt, self.apply_prompt, self.auto, self.frames, self.seed, self.locked, self.takes)
@@ -156,6 +227,7 @@ class Inspector(QWidget):
                 widget.setEnabled(segment is not None)
             if segment is None:
                 self.title.setText("No segment selected")
+                self._prompt_dirty = False
                 self.prompt.setPlainText("")
                 self.takes.clear()
                 self.status.setText("")
@@ -164,20 +236,30 @@ class Inspector(QWidget):
                 self.source.setText("")
                 return
             self.title.setText(f"Segment {index + 1}")
-            if self.prompt.toPlainText() != segment.prompt and not self.prompt.hasFocus():
-                self.prompt.setPlainText(segment.prompt)
+            if previous is None or previous.id != segment.id or not self._prompt_dirty:
+                # the segment's own prompt, unless the user is typing a new one for it
+                self._prompt_dirty = False
+                if self.prompt.toPlainText() != segment.prompt:
+                    self.prompt.setPlainText(segment.prompt)
             self.auto.setChecked(segment.frames is None)
             self.frames.setEnabled(segment.frames is not None)
             if segment.source:  # an imported clip is as long as the clip
                 self.auto.setEnabled(False)
                 self.frames.setEnabled(False)
-            self.frames.setValue(segment.frames if segment.frames is not None else segment.display_frames)
-            self.seconds.setText(f"{segment.display_frames / FPS:.2f} s")
+            requested = segment.frames if segment.frames is not None else segment.display_frames
+            self.frames.setValue(requested)
+            seconds = f"{requested / FPS:.2f} s"
+            if segment.take is not None and segment.take.feature_rows != requested:
+                seconds += f" (the take lasts {segment.take.feature_rows / FPS:.2f} s: regenerate to apply)"
+            self.seconds.setText(seconds)
             if segment.predicted_frames is not None:
                 self.predicted.setText(f"{segment.predicted_frames} frames ({segment.predicted_frames / FPS:.1f} s)")
             else:
                 self.predicted.setText("not yet")
-            self.chart.set_distribution(segment.predicted_distribution, segment.predicted_frames)
+            self.chart.set_distribution(
+                segment.predicted_distribution, segment.predicted_frames,
+                "predicted when generated" if segment.frames is None and not segment.source
+                else "fixed length: no prediction needed")
             self.seed.setValue(segment.seed)
             self.locked.setChecked(segment.locked)
             self.status.setText(segment.status.label())
@@ -206,6 +288,9 @@ class Inspector(QWidget):
             self.editor.set_prompt(index, self.prompt.toPlainText())
         except AmdError as error:
             self._report(error)
+            return
+        self._prompt_dirty = False
+        self.refresh()
 
     def _commit_frames(self) -> None:
         index, segment = self._segment()

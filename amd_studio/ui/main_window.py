@@ -13,6 +13,8 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QMainWindow,
+    QScrollArea,
+    QSplitter,
     QToolButton,
     QVBoxLayout,
     QWidget,
@@ -117,11 +119,26 @@ class MainWindow(QMainWindow):
         column.setContentsMargins(0, 0, 0, 0)
         column.addWidget(transport)
         column.addWidget(self.timeline_view)
-        self.inspector_dock = self._dock("Inspector", self.inspector, Qt.DockWidgetArea.RightDockWidgetArea)
-        self.plots_dock = self._dock("Plots", self.plots, Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.timeline_dock = self._dock("Timeline", timeline_panel, Qt.DockWidgetArea.BottomDockWidgetArea)
-        # plots above the timeline, both as wide as the window so their time axes line up
-        self.splitDockWidget(self.plots_dock, self.timeline_dock, Qt.Orientation.Vertical)
+        # scrolled when short, so the inspector never keeps the plots and timeline from growing
+        inspector_scroll = QScrollArea()
+        inspector_scroll.setWidget(self.inspector)
+        inspector_scroll.setWidgetResizable(True)
+        inspector_scroll.setFrameShape(QScrollArea.Shape.NoFrame)
+        inspector_scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        self.inspector_dock = self._dock("Inspector", inspector_scroll, Qt.DockWidgetArea.RightDockWidgetArea)
+        # plots above the timeline, both as wide as the window so their time axes line up, with
+        # a handle between them to share the height (the dock's edge gives it to the viewport)
+        self.bottom_splitter = QSplitter(Qt.Orientation.Vertical)
+        self.bottom_splitter.setObjectName("plotsTimelineSplitter")
+        self.bottom_splitter.addWidget(self.plots)
+        self.bottom_splitter.addWidget(timeline_panel)
+        self.bottom_splitter.setChildrenCollapsible(False)
+        self.bottom_splitter.setHandleWidth(7)
+        self.bottom_splitter.setStretchFactor(0, 1)
+        self.bottom_splitter.setStretchFactor(1, 0)
+        self.timeline_dock = self._dock("Timeline and plots", self.bottom_splitter,
+                                        Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.setStyleSheet("QMainWindow::separator { width: 6px; height: 6px; }")
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.BottomDockWidgetArea)
         self._docks_arranged = False
 
@@ -252,8 +269,12 @@ class MainWindow(QMainWindow):
         self.foot_lock_action = self._action(view, "foot_lock", self.editor.set_foot_lock, checkable=True)
         self._show_foot_lock(self.editor.timeline.settings.foot_lock)
         view.addSeparator()
-        for dock in (self.timeline_dock, self.inspector_dock, self.plots_dock):
+        for dock in (self.timeline_dock, self.inspector_dock):
             view.addAction(dock.toggleViewAction())
+        self.plots_action = view.addAction("Plots")
+        self.plots_action.setCheckable(True)
+        self.plots_action.setChecked(True)
+        self.plots_action.toggled.connect(self.plots.setVisible)
 
         help_menu = bar.addMenu("&Help")
         self._action(help_menu, "shortcuts", self.show_shortcuts)
@@ -407,7 +428,7 @@ class MainWindow(QMainWindow):
         if first:
             self.check_project_model()
         timeline = self.editor.timeline
-        if not any(segment.takes for segment in timeline.segments):
+        if not _has_generated_takes(timeline):
             # replace only the model's fields: the settings carry more (the audio track)
             timeline.set_settings(dataclasses.replace(timeline.settings, model=loaded.name,
                                                       model_hash=loaded.content_hash))
@@ -416,7 +437,7 @@ class MainWindow(QMainWindow):
         """A sentence when the project's motions were made with another model than the studio's."""
         timeline = self.editor.timeline
         settings = timeline.settings
-        if not any(segment.takes for segment in timeline.segments):
+        if not _has_generated_takes(timeline):
             return None
         loaded = self.loaded_model
         if loaded is not None and settings.model_hash:
@@ -555,9 +576,11 @@ class MainWindow(QMainWindow):
             self._docks_arranged = True
             height = self.height()
             self.resizeDocks([self.inspector_dock], [340], Qt.Orientation.Horizontal)
-            self.resizeDocks([self.plots_dock, self.timeline_dock],
-                             [int(0.24 * height), self.timeline_dock.sizeHint().height()],
+            plots = max(int(0.28 * height), self.plots.minimumHeight())
+            timeline = self.bottom_splitter.widget(1).sizeHint().height()
+            self.resizeDocks([self.timeline_dock], [plots + timeline + self.bottom_splitter.handleWidth()],
                              Qt.Orientation.Vertical)
+            self.bottom_splitter.setSizes([plots, timeline])
 
     def closeEvent(self, event: QCloseEvent) -> None:
         if not self.files.confirm_discard():
@@ -569,6 +592,11 @@ class MainWindow(QMainWindow):
         self.files.close_cleanly()
         self.viewport.release_gl()
         event.accept()
+
+
+def _has_generated_takes(timeline: Timeline) -> bool:
+    """Whether any take was made by a model (imported clips were not)."""
+    return any(segment.takes and segment.source is None for segment in timeline.segments)
 
 
 def raise_no_selection() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES
@@ -50,13 +51,23 @@ class MotionPlots(QWidget):
         self.plots = (self.speed, self.contacts, self.height_plot)
         for plot in self.plots[1:]:
             plot.setXLink(self.speed)
-        # one shared time axis at the bottom; names on the left axes keep the plots tall
-        for plot, name in zip(self.plots, ("speed m/s", None, "root height m")):
+        # one shared time axis at the bottom; short names on the left axes, so that three of
+        # them fit beside plots a few tens of pixels tall without running into each other
+        small = QFont()
+        small.setPointSize(7)
+        for plot, name in zip(self.plots, ("m/s", None, "root m")):
             plot.showGrid(x=True, y=True, alpha=0.2)
             plot.setMouseEnabled(x=True, y=False)
-            if name:  # the contact plot's ticks name its feet
-                plot.setLabel("left", name)
-            plot.getAxis("left").setWidth(70)
+            axis = plot.getAxis("left")
+            axis.enableAutoSIPrefix(False)  # "m/s (x0.1)" neither fits nor helps
+            axis.setStyle(tickFont=small)
+            if name:  # the contact plot's ticks name its feet; the others' titles say what they show
+                plot.setLabel("left", name, **{"font-size": "8pt"})
+            axis.setWidth(70)
+        for row in range(len(self.plots)):  # as tall as each other, the time axis under the last
+            self.graphics.ci.layout.setRowStretchFactor(row, 1)
+            self.graphics.ci.layout.setRowMinimumHeight(row, 48)
+
         for plot in self.plots[:-1]:
             plot.getAxis("bottom").setStyle(showValues=False)
         self.height_plot.setLabel("bottom", "time (s)")
@@ -73,6 +84,7 @@ class MotionPlots(QWidget):
         self._contact_curves = [self.contacts.plot(pen=pg.mkPen(LINE_COLOURS[n], width=1.5))
                                 for n in range(len(FOOT_JOINTS))]
         self._height_curve = self.height_plot.plot(pen=pg.mkPen((200, 200, 210), width=1.5))
+        self.setMinimumHeight(210)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addLayout(header)

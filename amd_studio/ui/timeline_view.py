@@ -340,6 +340,14 @@ class TimelineView(QWidget):
         border = QColor(255, 255, 255) if selected else STATE_COLOURS.get(state, base.darker(150))
         painter.setPen(QPen(border, 2.5 if selected else 1.2))
         painter.drawPath(path)
+        if segment.frames is not None and segment.take is not None and segment.frames != segment.take.feature_rows \
+                and not (self._drag.kind is _Drag.RESIZE and index == self._drag.index):
+            # the length asked for, until a regeneration makes the take that long
+            asked = QRectF(rect.left() + 1, rect.top() + 2, segment.frames * self.pixels_per_frame() - 2,
+                           rect.height() - 4)
+            painter.setPen(QPen(QColor(255, 220, 120), 1.5, Qt.PenStyle.DashLine))
+            painter.setBrush(Qt.BrushStyle.NoBrush)
+            painter.drawRoundedRect(asked, 5, 5)
 
         dark_text = state in (SegmentState.DONE, SegmentState.GENERATING) and base.lightness() > 140
         painter.setPen(QColor(20, 20, 20) if dark_text else QColor(235, 235, 235))
@@ -347,16 +355,28 @@ class TimelineView(QWidget):
         metrics = painter.fontMetrics()
         title = metrics.elidedText(f"{index + 1}  {segment.prompt}", Qt.TextElideMode.ElideRight, int(inner.width()))
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, title)
-        frames = self._drag.frames if (self._drag.kind is _Drag.RESIZE and index == self._drag.index) \
-            else segment.display_frames
-        auto = " auto" if segment.frames is None and segment.take is None else ""
-        details = f"{frames / FPS:.1f} s{auto} · {segment.status.label()}"
-        if len(segment.takes) > 1:
-            details += f" · take {segment.active_take + 1}/{len(segment.takes)}"
-        details = metrics.elidedText(details, Qt.TextElideMode.ElideRight, int(inner.width() - 14))
+        details = metrics.elidedText(self.block_details(index), Qt.TextElideMode.ElideRight,
+                                     int(inner.width() - 14))
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, details)
         if segment.locked:
             self._paint_lock(painter, QPointF(rect.right() - 14, rect.bottom() - 20))
+
+    def block_details(self, index: int) -> str:
+        """The block's second line: its length (the one asked for, when the take is not that long
+        yet), its state and which take it shows."""
+        segment = self.editor.timeline[index]
+        if self._drag.kind is _Drag.RESIZE and index == self._drag.index:
+            frames = self._drag.frames
+        else:
+            frames = segment.display_frames
+        length = f"{frames / FPS:.1f} s"
+        if segment.frames is not None and segment.take is not None and segment.frames != frames:
+            length = f"{frames / FPS:.1f} → {segment.frames / FPS:.1f} s"
+        auto = " auto" if segment.frames is None and segment.take is None else ""
+        details = f"{length}{auto} · {segment.status.label()}"
+        if len(segment.takes) > 1:
+            details += f" · take {segment.active_take + 1}/{len(segment.takes)}"
+        return details
 
     @staticmethod
     def _paint_lock(painter: QPainter, at: QPointF) -> None:

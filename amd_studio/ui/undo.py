@@ -130,7 +130,15 @@ class TimelineEditor:
         self._edit("Set song" if path else "Remove song", lambda: self.timeline.set_audio(path))
 
     def select_take(self, index: int, take_index: int) -> None:
-        self._edit("Select take", lambda: self.timeline.select_take(index, take_index))
+        """Use another take; the segment's seed becomes the take's, so regenerating remakes it."""
+
+        def change() -> None:
+            self.timeline.select_take(index, take_index)
+            seed = self.timeline[index].takes[take_index].seed
+            if seed != self.timeline[index].seed:
+                self.timeline.update(index, lambda segment: segment.replace(seed=seed))
+
+        self._edit("Select take", change)
 
     def add_take(self, index: int, take: Take, text: str = "Generate segment") -> None:
         """A new active take; the segment's seed becomes the take's, so the take can be remade."""

@@ -21,6 +21,9 @@ from amd_studio.ui.motion import TimelineMotion
 from amd_studio.ui.palette import palette_array
 
 ORBIT_RADIANS_PER_PIXEL = 0.008
+# A move of the playhead by more than this many frames at once is a jump (Home, End, a segment
+# jump, a click on the ruler): a followed character is then framed at once, not chased.
+JUMP_FRAMES = 10
 
 
 def gl_format() -> QSurfaceFormat:
@@ -48,6 +51,7 @@ class Viewport(QOpenGLWidget):
         self.camera = OrbitCamera()
         self.follow = True
         self.frame = 0.0
+        self._jumped = False
         self.ctx = None
         self.renderer = None
         self.gl_error: str | None = None
@@ -72,6 +76,8 @@ class Viewport(QOpenGLWidget):
         self.update()
 
     def set_frame(self, frame: float) -> None:
+        if abs(float(frame) - self.frame) > JUMP_FRAMES:
+            self._jumped = True
         self.frame = float(frame)
         self.update()
 
@@ -139,7 +145,9 @@ class Viewport(QOpenGLWidget):
             if root is None and self._preview is not None:
                 root = self._preview[min(max(int(self.frame) - self._preview_start, 0), len(self._preview) - 1), 0]
             if root is not None:
-                self.camera.follow(root, dt)
+                # after a jump the character is framed at once; while playing it is chased smoothly
+                self.camera.follow(root, 1e9 if self._jumped else dt)
+        self._jumped = False
         ratio = self.devicePixelRatioF()
         width, height = max(int(self.width() * ratio), 1), max(int(self.height() * ratio), 1)
         target = self.ctx.detect_framebuffer(self.defaultFramebufferObject())
