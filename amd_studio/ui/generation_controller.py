@@ -37,6 +37,8 @@ class GenerationController(QObject):
     message = Signal(str)  # a line for the status bar
     error = Signal(str)  # a problem the user must see (shown in a message box)
     model_ready = Signal(object)
+    # a prompt and its PromptCheck (nearest training captions, truncation), once worked out
+    prompt_checked = Signal(str, object)
 
     def __init__(self, editor: TimelineEditor, holder: GeneratorHolder, parent: QObject | None = None):
         super().__init__(parent)
@@ -57,6 +59,8 @@ class GenerationController(QObject):
         self._any_finished = False
         # Gives the timeline's analysed song (or None) for segments that follow the music.
         self.song_source: Callable[[], Any] | None = None
+        # Every prompt checked so far (worked out on the worker thread, once per prompt).
+        self.prompt_checks: dict[str, Any] = {}
 
     @property
     def busy(self) -> bool:
@@ -93,16 +97,20 @@ class GenerationController(QObject):
 
     # ----- duration predictions for "auto" blocks
     def predict_durations(self) -> None:
-        """Predict the length of every "auto" segment that lacks one, on the worker thread."""
+        """Predict the length of every "auto" segment that lacks one, and check every prompt not
+        yet checked (`prompt_checks`), on the worker thread."""
         if self._job is not None or self._prediction is not None:
             return
-        items = [(s.id, s.prompt) for s in self.editor.timeline.segments
+        segments = self.editor.timeline.segments
+        items = [(s.id, s.prompt) for s in segments
                  if s.frames is None and s.predicted_frames is None and s.take is None]
-        if not items:
+        prompts = tuple(dict.fromkeys(s.prompt for s in segments if s.prompt not in self.prompt_checks))
+        if not items and not prompts:
             return
-        worker = PredictionWorker(self.holder, items)
+        worker = PredictionWorker(self.holder, items, prompts)
         worker.model_ready.connect(self.model_ready)
         worker.predicted.connect(self._on_predicted)
+        worker.prompt_checked.connect(self._on_prompt_checked)
         worker.finished.connect(self._on_prediction_done)
         self._prediction = WorkerThread(worker)
         self._prediction.start()
@@ -114,6 +122,10 @@ class GenerationController(QObject):
         segment = self.editor.timeline[index]
         if segment.prompt == prompt and segment.frames is None and segment.predicted_frames is None:
             self.editor.timeline.set_prediction(index, frames, distribution)
+
+    def _on_prompt_checked(self, prompt: str, check) -> None:
+        self.prompt_checks[prompt] = check
+        self.prompt_checked.emit(prompt, check)
 
     def _on_prediction_done(self, _cancelled: bool) -> None:
         worker = self.sender()

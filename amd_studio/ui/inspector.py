@@ -132,6 +132,12 @@ class Inspector(QWidget):
         self.locked.setToolTip("A locked segment is never regenerated; the next segment continues from it")
         self.status = QLabel()
         self.status.setWordWrap(True)
+        # the prompt against the training captions and the text encoder's length, when known
+        self.familiarity = QLabel()
+        self.familiarity.setObjectName("promptFamiliarity")
+        self.familiarity.setWordWrap(True)
+        self.familiarity.setTextFormat(Qt.TextFormat.PlainText)
+        self.prompt_checks: dict = {}  # prompt -> worker.PromptCheck, filled by the generation controller
         self.takes = QListWidget()
         self.takes.setObjectName("inspectorTakes")
         self.source = QLabel()
@@ -153,6 +159,7 @@ class Inspector(QWidget):
         layout.addWidget(self.title)
         layout.addWidget(self.prompt)
         layout.addWidget(self.apply_prompt)
+        layout.addWidget(self.familiarity)
         layout.addLayout(form)
         layout.addWidget(QLabel("Takes (click to use one)"))
         layout.addWidget(self.takes, 1)
@@ -234,6 +241,7 @@ class Inspector(QWidget):
                 self.predicted.setText("")
                 self.chart.set_distribution((), None)
                 self.source.setText("")
+                self.familiarity.setText("")
                 return
             self.title.setText(f"Segment {index + 1}")
             if previous is None or previous.id != segment.id or not self._prompt_dirty:
@@ -272,8 +280,34 @@ class Inspector(QWidget):
             if segment.active_take is not None:
                 self.takes.setCurrentRow(segment.active_take)
             self.source.setText(f"Imported from {segment.source}" if segment.source else "")
+            self.show_prompt_check()
         finally:
             self._updating = False
+
+    def show_prompt_check(self) -> None:
+        """The selected prompt's nearest training captions, and warnings, when they are known."""
+        _, segment = self._segment()
+        check = self.prompt_checks.get(segment.prompt) if segment is not None and not segment.source else None
+        lines, warn = [], False
+        if check is not None:
+            familiarity = check.familiarity
+            if familiarity is not None and familiarity.nearest:
+                if familiarity.warning():
+                    lines.append(f"⚠ {familiarity.warning()}")
+                    warn = True
+                shown = ", ".join(f"'{caption}' {similarity:.2f}" for caption, similarity in familiarity.nearest)
+                lines.append(f"Nearest training captions: {shown}")
+            if check.truncated:
+                lines.append(f"⚠ The text encoder reads only the first {check.max_tokens} tokens of this prompt: "
+                             "the rest is ignored")
+                warn = True
+        self.familiarity.setText("\n".join(lines))
+        self.familiarity.setStyleSheet("color: #e67e22" if warn else "color: #9aa0a6")
+
+    def on_prompt_checked(self, prompt: str, _check) -> None:
+        _, segment = self._segment()
+        if segment is not None and segment.prompt == prompt:
+            self.show_prompt_check()
 
     # ----- edits
     def _report(self, error: AmdError) -> None:

@@ -298,6 +298,8 @@ class MainWindow(QMainWindow):
         self.generation.message.connect(lambda text: self.statusBar().showMessage(text, 5000))
         self.generation.error.connect(lambda text: self.report_error("Generation", text))
         self.generation.model_ready.connect(self._on_model_ready)
+        self.inspector.prompt_checks = self.generation.prompt_checks
+        self.generation.prompt_checked.connect(self.inspector.on_prompt_checked)
         self.viewport.gl_failed.connect(lambda text: self.statusBar().showMessage(text))
         self.undo_stack.cleanChanged.connect(self._on_clean_changed)
         self._motion_timer = QTimer(self)

@@ -176,17 +176,42 @@ class GenerationWorker(QObject):
         return None
 
 
+@dataclass(frozen=True)
+class PromptCheck:
+    """What the model makes of a prompt before it is generated: how near it is to the training
+    captions (None: the checkpoint carries none) and whether the text encoder reads all of it."""
+
+    prompt: str
+    familiarity: Any  # amd_core.text.familiarity.Familiarity | None
+    truncated: bool
+    max_tokens: int
+
+
+def check_prompt_with(generator, prompt: str) -> PromptCheck:
+    import warnings
+
+    familiarity = generator.familiarity(prompt)
+    encoder = generator.text_encoder
+    with warnings.catch_warnings():  # said in the inspector, not only on the terminal
+        warnings.simplefilter("ignore")
+        truncated = bool(encoder.encode([prompt]).truncated[0])
+    return PromptCheck(prompt, familiarity, truncated, int(getattr(encoder, "max_tokens", 0)))
+
+
 class PredictionWorker(QObject):
-    """Asks the duration predictor for the length of "auto" segments, so blocks show it early."""
+    """Asks the duration predictor for the length of "auto" segments, so blocks show it early,
+    and checks prompts against the training captions (`PromptCheck`), off the GUI thread."""
 
     model_ready = Signal(object)
     predicted = Signal(str, str, int, object)  # segment id, prompt, frames, [(frames, p), ...]
+    prompt_checked = Signal(str, object)  # prompt, PromptCheck
     finished = Signal(bool)
 
-    def __init__(self, holder: GeneratorHolder, items: list[tuple[str, str]]):
+    def __init__(self, holder: GeneratorHolder, items: list[tuple[str, str]], prompts: tuple[str, ...] = ()):
         super().__init__()
         self._holder = holder
         self._items = items
+        self._prompts = tuple(prompts)
         self._cancel = threading.Event()
 
     def cancel(self) -> None:
@@ -218,6 +243,15 @@ class PredictionWorker(QObject):
                 continue  # no duration predictor: the block keeps its default length
             distribution = list(zip(CLASS_FRAMES.tolist(), np.asarray(estimate.probabilities).tolist()))
             self.predicted.emit(segment_id, prompt, int(estimate.frames), distribution)
+        for prompt in self._prompts:
+            if self._cancel.is_set():
+                return
+            try:
+                with self._holder.use:
+                    check = check_prompt_with(generator, prompt)
+            except Exception:  # noqa: BLE001 - a check that cannot be made shows nothing; Generate reports
+                continue
+            self.prompt_checked.emit(prompt, check)
 
 
 def _placed_preview(prefix: np.ndarray, preview: np.ndarray) -> np.ndarray:
