@@ -1,5 +1,6 @@
 """The viewport's scene on any moderngl context: the skeleton, its shadow, the floor grid, the
-root path, foot contacts, and the translucent preview skeleton shown while a segment denoises.
+stage with its marks and paths, the root path, foot contacts, and the translucent preview
+skeleton shown while a segment denoises.
 
 Two-phase GL life (as aitviewer's renderables): the constructor makes every GL object on the
 given context; `set_motion` / `set_preview` only store checked numpy arrays, which `draw`
@@ -25,6 +26,7 @@ from .programs import ProgramLibrary
 from .root_path import RootPathRenderable
 from .shadow import ShadowCaster
 from .skeleton_renderable import SkeletonRenderable
+from .stage_renderable import StageRenderable, StageScene
 
 LIGHT_DIRECTION = np.array([0.45, 0.85, 0.35]) / np.linalg.norm([0.45, 0.85, 0.35])
 NEUTRAL_BONE = np.array([0.72, 0.72, 0.74], np.float32)
@@ -48,6 +50,7 @@ class RenderOptions:
     root_path: bool = True
     contacts: bool = True
     preview: bool = True
+    stage: bool = True  # the stage, its marks and paths, once a scene is set (set_stage_scene)
     floor_height: float = 0.0
     background: tuple[float, float, float] = (0.15, 0.16, 0.18)
 
@@ -75,6 +78,7 @@ class SkeletonRenderer:
                 ShadowCaster(ctx, self._programs, self._skeleton.bone_count, LIGHT_DIRECTION)
             )
             self._ground = self._add(GroundRenderable(ctx, self._programs))
+            self._stage = self._add(StageRenderable(ctx, self._programs))
             self._path = self._add(RootPathRenderable(ctx, self._programs))
             self._rings = self._add(
                 ContactRingsRenderable(ctx, self._programs, max(len(self._feet), 1), CONTACT_COLOUR)
@@ -124,6 +128,15 @@ class SkeletonRenderer:
             joints, contacts=contacts, joint_count=len(self.parents)
         )
         self._preview_start = int(start_frame)
+
+    def set_stage_scene(self, scene: StageScene | None) -> None:
+        """Show the stage, the segments' marks and the selected segment's path (None: nothing)."""
+        self._check_alive()
+        self._stage.set_scene(scene)
+
+    @property
+    def stage_scene(self) -> StageScene | None:
+        return self._stage.scene
 
     def clear_preview(self) -> None:
         self._preview = None
@@ -204,6 +217,8 @@ class SkeletonRenderer:
             self._shadow.receive(view_proj, floor)
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        if options.stage:
+            self._stage.render(view_proj, floor)
         if motion is not None and options.root_path:
             self._path.render(view_proj, floor, frame)
         if pose is not None and options.contacts and len(self._feet):
