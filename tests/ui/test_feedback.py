@@ -156,3 +156,16 @@ def test_follow_keeps_the_character_in_view_after_a_jump(make_studio, qtbot, jum
     root = window.motion.pose_at(window.playback.position)[0]
     gap = np.linalg.norm(view.camera.target[[0, 2]] - root[[0, 2]])
     assert gap < 0.5, f"the camera looks {gap:.1f} m away from the character"
+
+
+# ----- prompts with emoji
+def test_emoji_in_a_prompt_have_a_font_to_be_drawn_with(make_studio):
+    from PySide6.QtGui import QFont, QFontDatabase, QRawFont
+
+    window = make_studio(generated_pair())
+    window.editor.set_prompt(0, "a person dances 💃 then bows 🙇")
+    assert window.inspector.prompt.toPlainText() == "a person dances 💃 then bows 🙇"
+    families = [family for family in QFontDatabase.families() if "emoji" in family.lower()]
+    assert families, "no emoji font: install fonts-noto-color-emoji (scripts/setup_env.sh does)"
+    raw = QRawFont.fromFont(QFont(families[0]))
+    assert raw.supportsCharacter(0x1F483) and raw.supportsCharacter(0x1F647)
