@@ -17,9 +17,10 @@ from PySide6.QtCore import QObject, Signal
 
 from amd_core.duration.model import CLASS_FRAMES
 from amd_core.errors import AmdError, InvalidInputError
-from amd_core.generation.requests import SegmentResult
+from amd_core.generation.requests import SegmentRequest, SegmentResult
+from amd_core.stage import StageReport
 from amd_core.timeline import SegmentState, Status, Take
-from amd_studio.ui.generation_plan import GenerationPlan, plan_generation
+from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, segment_path
 from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
 
@@ -56,6 +57,8 @@ class GenerationController(QObject):
         # segment it is conditioned on (None: a take this job makes first), or None at the start.
         self._past: dict[str, tuple[str, Take | None] | None] = {}
         self._made: dict[str, Take] = {}
+        # what each segment of the job was asked for (its mark and path may change meanwhile)
+        self._requests: dict[str, SegmentRequest] = {}
         self._any_finished = False
         # Gives the timeline's analysed song (or None) for segments that follow the music.
         self.song_source: Callable[[], Any] | None = None
@@ -152,6 +155,7 @@ class GenerationController(QObject):
         self._status_before = {s.id: s.status for s in timeline.segments if s.id in self._planned}
         self._any_finished = False
         self._past, self._made = {}, {}
+        self._requests = {step.segment_id: step.request for step in plan.generated}
         before: tuple[str, Take | None] | None = None
         for step in plan.steps:
             if step.generates:
@@ -236,8 +240,13 @@ class GenerationController(QObject):
         on_its_past = self._generated_on_its_past(index, segment_id)
         requested = timeline[index].frames
         inputs_kept = timeline[index].prompt == result.prompt and requested in (None, result.frames)
+        asked = self._requests.get(segment_id)
+        if asked is not None:  # moved its mark or path while it was being generated
+            inputs_kept = inputs_kept and (asked.mark, asked.path) == (timeline[index].mark,
+                                                                       segment_path(timeline[index]))
         try:
-            take = Take(features=result.features, seed=result.seed, prompt=result.prompt)
+            take = Take(features=result.features, seed=result.seed, prompt=result.prompt,
+                        stage=StageReport.from_dict(result.extra.get("stage")))
         except InvalidInputError as error:  # NaN: never kept, never shown, never saved
             self._on_failed(segment_id, str(error))
             return
@@ -292,7 +301,7 @@ class GenerationController(QObject):
                 status = Status(SegmentState.EMPTY)
             timeline.set_status(index, status)
         self._planned, self._status_before = [], {}
-        self._past, self._made = {}, {}
+        self._past, self._made, self._requests = {}, {}, {}
         self.preview.emit(None, 0)
         self.message.emit("Generation cancelled" if cancelled else "Generation finished")
         self.busy_changed.emit(False)

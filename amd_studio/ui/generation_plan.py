@@ -52,8 +52,16 @@ def held_result(segment: Segment, index: int) -> SegmentResult:
 
 
 def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | None = None) -> SegmentRequest:
+    """What the generator is asked for segment `segment`: its prompt, length, seed, music, and
+    its end mark and floor path (a path of one point is not a path yet: it is left out)."""
     return SegmentRequest(segment.prompt, segment.frames if music is None else None,
-                          segment.seed if seed is None else seed, music=music)
+                          segment.seed if seed is None else seed, music=music,
+                          mark=segment.mark, path=segment_path(segment))
+
+
+def segment_path(segment: Segment) -> tuple[tuple[float, float], ...] | None:
+    """The floor path the generator follows for `segment`: its points, once there are two."""
+    return segment.path if len(segment.path) >= 2 else None
 
 
 def music_for(timeline: Timeline, index: int, song) -> np.ndarray | None:

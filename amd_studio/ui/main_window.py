@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence, QUndoStack
 from PySide6.QtWidgets import (
     QComboBox,
@@ -33,6 +33,7 @@ from amd_studio.ui.playback import SPEEDS, LoopMode, PlaybackDriver
 from amd_studio.ui.plots import MotionPlots
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.shortcuts import SHORTCUTS
+from amd_studio.ui.stage_controls import StageControls
 from amd_studio.ui.stall_meter import StallMeter
 from amd_studio.ui.timeline_view import TimelineView
 from amd_studio.ui.undo import TimelineEditor
@@ -41,6 +42,8 @@ from amd_studio.ui.worker import GeneratorHolder, LoadedModel
 
 
 class MainWindow(QMainWindow):
+    motion_changed = Signal(object)  # the TimelineMotion, each time `refresh_motion` rebuilds it
+
     def __init__(
         self,
         timeline: Timeline,
@@ -85,6 +88,7 @@ class MainWindow(QMainWindow):
         self._bind_timeline()
         self.music = MusicControls(self)
         self.generation.song_source = lambda: self.music.song
+        self.blocking = StageControls(self)  # the stage, marks and paths
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()
         if self.model_note:
@@ -363,6 +367,7 @@ class MainWindow(QMainWindow):
         else:
             self.plots.set_motion(motion)
         self._on_position(self.playback.position)
+        self.motion_changed.emit(motion)
 
     def _show_foot_lock(self, on: bool) -> None:
         action = getattr(self, "foot_lock_action", None)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
+from PySide6.QtCore import QEvent, QPointF, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QAction, QBrush, QColor, QFont, QMouseEvent, QPainter, QPainterPath, QPen
-from PySide6.QtWidgets import QLineEdit, QMenu, QSizePolicy, QWidget
+from PySide6.QtWidgets import QLineEdit, QMenu, QSizePolicy, QToolTip, QWidget
 
 from amd_core.errors import AmdError
 from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment, SegmentState
@@ -66,6 +66,9 @@ class TimelineView(QWidget):
         self.playhead = 0.0
         self.loop_range: tuple[float, float] | None = None
         self.context_actions: list[QAction] = []
+        # What a block warns about, by segment id (its motion leaves the stage, ...): a sign on
+        # the block and lines in its tooltip. Set by whoever checks (the stage controls).
+        self.block_warnings: dict[str, tuple[str, ...]] = {}
         self._drag = _DragState()
         self._prompt_edit: QLineEdit | None = None
         self._prompt_index = -1
@@ -353,7 +356,11 @@ class TimelineView(QWidget):
         painter.setPen(QColor(20, 20, 20) if dark_text else QColor(235, 235, 235))
         inner = rect.adjusted(6, 4, -6, -8)
         metrics = painter.fontMetrics()
-        title = metrics.elidedText(f"{index + 1}  {segment.prompt}", Qt.TextElideMode.ElideRight, int(inner.width()))
+        warned = bool(self.block_warnings.get(segment.id))
+        title = metrics.elidedText(f"{index + 1}  {segment.prompt}", Qt.TextElideMode.ElideRight,
+                                   int(inner.width() - (18 if warned else 0)))
+        if warned:
+            self._paint_warning(painter, QPointF(rect.right() - 15, rect.top() + 5))
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, title)
         details = metrics.elidedText(self.block_details(index), Qt.TextElideMode.ElideRight,
                                      int(inner.width() - 14))
@@ -377,6 +384,39 @@ class TimelineView(QWidget):
         if len(segment.takes) > 1:
             details += f" · take {segment.active_take + 1}/{len(segment.takes)}"
         return details
+
+    @staticmethod
+    def _paint_warning(painter: QPainter, at: QPointF) -> None:
+        """A small amber warning triangle with its top at `at`."""
+        triangle = QPainterPath(at)
+        triangle.lineTo(at + QPointF(7, 12))
+        triangle.lineTo(at + QPointF(-7, 12))
+        triangle.closeSubpath()
+        painter.setPen(QPen(QColor(40, 30, 10), 1.0))
+        painter.setBrush(QColor(240, 175, 40))
+        painter.drawPath(triangle)
+        painter.setPen(QPen(QColor(40, 30, 10), 1.6))
+        painter.drawLine(at + QPointF(0, 4), at + QPointF(0, 7.5))
+        painter.drawPoint(at + QPointF(0, 10))
+        painter.setBrush(Qt.BrushStyle.NoBrush)
+
+    def block_tooltip(self, index: int) -> str:
+        """The block's tooltip: its prompt, and its warnings."""
+        segment = self.editor.timeline[index]
+        lines = [f"{index + 1}. {segment.prompt}"]
+        lines += [f"⚠ {warning}" for warning in self.block_warnings.get(segment.id, ())]
+        return "\n".join(lines)
+
+    def event(self, event) -> bool:
+        if event.type() == QEvent.Type.ToolTip:
+            index = self.block_at(QPointF(event.pos()))
+            if index is None:
+                QToolTip.hideText()
+                event.ignore()
+            else:
+                QToolTip.showText(event.globalPos(), self.block_tooltip(index), self)
+            return True
+        return super().event(event)
 
     @staticmethod
     def _paint_lock(painter: QPainter, at: QPointF) -> None:

@@ -123,6 +123,19 @@ class TimelineEditor:
         self._edit("Follow music" if follow else "Stop following music",
                    lambda: self.timeline.set_follow_music(index, follow))
 
+    def set_mark(self, index: int, mark, merge: object = None) -> None:
+        """The segment's end mark (an amd_core.stage.Mark, None to clear it). Edits passing the same
+        `merge` token (one mouse drag) are one undo step."""
+        key = None if merge is None else ("mark", self.timeline[index].id, merge)
+        self._edit("Clear mark" if mark is None else "Set mark", lambda: self.timeline.set_mark(index, mark), key)
+
+    def set_path(self, index: int, points) -> None:
+        self._edit("Set floor path" if points else "Clear floor path", lambda: self.timeline.set_path(index, points))
+
+    def set_stage(self, stage, merge: object = None) -> None:
+        key = None if merge is None else ("stage", merge)
+        self._edit("Set stage", lambda: self.timeline.set_stage(stage), key)
+
     def set_foot_lock(self, on: bool) -> None:
         self._edit("Lock feet on contact" if on else "Unlock feet", lambda: self.timeline.set_foot_lock(on))
 

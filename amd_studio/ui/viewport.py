@@ -61,6 +61,7 @@ class Viewport(QOpenGLWidget):
         self._preview: np.ndarray | None = None
         self._preview_start = 0
         self._preview_dirty = False
+        self._stage_scene = None  # amd_studio.render.stage_renderable.StageScene, or None
         self._drag_from: QPointF | None = None
         self._drag_button = Qt.MouseButton.NoButton
         self._drag_pans = False
@@ -74,6 +75,12 @@ class Viewport(QOpenGLWidget):
     def set_preview(self, joints: np.ndarray | None, start_frame: int = 0) -> None:
         self._preview, self._preview_start, self._preview_dirty = joints, start_frame, True
         self.update()
+
+    def set_stage_scene(self, scene) -> None:
+        """The stage, marks and path to draw on the floor (a StageScene, None for none)."""
+        if scene != self._stage_scene:
+            self._stage_scene = scene
+            self.update()
 
     def set_frame(self, frame: float) -> None:
         if abs(float(frame) - self.frame) > JUMP_FRAMES:
@@ -140,6 +147,7 @@ class Viewport(QOpenGLWidget):
                 renderer.clear_preview()
             else:
                 renderer.set_preview(self._preview, self._preview_start)
+        renderer.set_stage_scene(self._stage_scene)  # uploaded only when it changed
         if self.follow:
             root = renderer.root_position(self.frame)
             if root is None and self._preview is not None:

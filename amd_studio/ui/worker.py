@@ -151,7 +151,8 @@ class GenerationWorker(QObject):
     def _generate(self, generator, step, previous, prefix) -> SegmentResult | None:
         frames = step.request.frames
         self.segment_started.emit(step.segment_id, frames or 0)
-        stream = generator.generate_segment(step.request, previous, step.index)
+        # everything before it places the segment on the stage, for its mark or path
+        stream = generator.generate_segment(step.request, previous, step.index, before=prefix[:, :4])
         try:
             with self._holder.use:
                 return self._consume(stream, step, prefix)

@@ -102,7 +102,7 @@ class NaNResults:
 
     steps = 1
 
-    def generate_segment(self, request, previous, index):
+    def generate_segment(self, request, previous, index, before=None):
         from amd_core.generation.requests import SegmentResult
 
         features = np.full((request.frames, 263), np.nan, np.float32)
