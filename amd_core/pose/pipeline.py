@@ -17,6 +17,7 @@ each segment's rotations, and the studio re-solves only the segments whose joint
 from __future__ import annotations
 
 import hashlib
+import threading
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -47,28 +48,34 @@ class PosedMotion:
 
 
 class SolveCache:
-    """Rotations of recently solved segments, keyed by their joints, context and skeleton."""
+    """Rotations of recently solved segments, keyed by their joints, context and skeleton.
+
+    Safe to share between threads (the studio poses on a worker thread while it generates).
+    """
 
     def __init__(self, capacity: int = 256):
         self.capacity = capacity
         self._items: OrderedDict[bytes, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
         self.hits = 0
         self.misses = 0
 
     def get(self, key: bytes) -> np.ndarray | None:
-        found = self._items.get(key)
-        if found is not None:
-            self._items.move_to_end(key)
-            self.hits += 1
-        else:
-            self.misses += 1
-        return found
+        with self._lock:
+            found = self._items.get(key)
+            if found is not None:
+                self._items.move_to_end(key)
+                self.hits += 1
+            else:
+                self.misses += 1
+            return found
 
     def put(self, key: bytes, rotations: np.ndarray) -> None:
-        self._items[key] = rotations
-        self._items.move_to_end(key)
-        while len(self._items) > self.capacity:
-            self._items.popitem(last=False)
+        with self._lock:
+            self._items[key] = rotations
+            self._items.move_to_end(key)
+            while len(self._items) > self.capacity:
+                self._items.popitem(last=False)
 
 
 def posed_motion(

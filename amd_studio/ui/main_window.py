@@ -30,6 +30,7 @@ from amd_studio.ui.inspector import Inspector
 from amd_studio.ui.motion import TimelineMotion, build_motion
 from amd_studio.ui.music_controls import MusicControls
 from amd_studio.ui.playback import SPEEDS, LoopMode, PlaybackDriver
+from amd_studio.ui.posing import PoseJob, snapshot
 from amd_studio.ui.plots import MotionPlots
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.shortcuts import SHORTCUTS
@@ -38,7 +39,7 @@ from amd_studio.ui.stall_meter import StallMeter
 from amd_studio.ui.timeline_view import TimelineView
 from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.viewport import Viewport
-from amd_studio.ui.worker import GeneratorHolder, LoadedModel
+from amd_studio.ui.worker import GeneratorHolder, LoadedModel, WorkerThread
 
 
 class MainWindow(QMainWindow):
@@ -70,6 +71,7 @@ class MainWindow(QMainWindow):
         self.longest_stall: float | None = None
         self.generation = GenerationController(self.editor, holder, self)
         self.solve_cache = SolveCache()  # segments whose joints did not change are not solved again
+        self._posing: WorkerThread | None = None  # posing off the GUI thread while the model runs
         self.motion: TimelineMotion = build_motion(timeline, self.solve_cache)
         self._shown_motion_key: tuple | None = None
         self._plots_stale = False
@@ -351,12 +353,56 @@ class MainWindow(QMainWindow):
         return (timeline.settings.foot_lock,) + tuple((id(s.take), s.display_frames) for s in timeline.segments)
 
     def refresh_motion(self, force: bool = False) -> None:
-        """Rebuild the motion from the takes and hand it to the viewport and plots."""
+        """Rebuild the motion from the takes and hand it to the viewport and plots.
+
+        While the model generates, the posing runs on a worker thread and the viewport keeps
+        what it shows until it is done; otherwise (and when forced) it is done here and now.
+        """
         key = self._motion_key()
         if not force and key == self._shown_motion_key:
             return
+        if self.generation.busy and not force:
+            self._pose_in_background()
+            return
+        self._finish_posing()
+        if not force and key == self._shown_motion_key:
+            return
+        self._show_motion(key, build_motion(self.editor.timeline, self.solve_cache))
+
+    def _pose_in_background(self) -> None:
+        if self._posing is not None:
+            if self._posing.running:
+                return  # when it is done, _on_posing_done starts the next one if the key moved on
+            self._posing.thread.wait()
+            self._posing.thread.deleteLater()
+        job = PoseJob(snapshot(self.editor.timeline), self.solve_cache, self._motion_key())
+        job.posed.connect(self._on_posed)
+        job.failed.connect(lambda text: self.report_error("Motion", text))
+        job.finished.connect(self._on_posing_done)
+        self._posing = WorkerThread(job, self)
+        self._posing.thread.setObjectName("posing")
+        self._posing.start()
+
+    def _on_posed(self, key: tuple, motion) -> None:
+        if key == self._motion_key() and key != self._shown_motion_key:
+            self._show_motion(key, motion)
+
+    def _on_posing_done(self, _cancelled: bool = False) -> None:
+        if self._motion_key() != self._shown_motion_key and self.generation.busy:
+            self._pose_in_background()  # the timeline moved on meanwhile
+
+    def _finish_posing(self) -> None:
+        """Wait for a background posing and show what it made, if it is still the timeline's."""
+        if self._posing is None:
+            return
+        posing, self._posing = self._posing, None
+        posing.stop()
+        job = posing.worker
+        if job.result is not None:
+            self._on_posed(job.key, job.result)
+
+    def _show_motion(self, key: tuple, motion) -> None:
         self._shown_motion_key = key
-        motion = build_motion(self.editor.timeline, self.solve_cache)
         self.motion = motion
         self._show_foot_lock(motion.foot_lock)
         self.playback.set_length(motion.frames)
@@ -407,6 +453,7 @@ class MainWindow(QMainWindow):
         else:
             self._prediction_timer.start()
             self.longest_stall = self.stall_meter.stop()
+            self.refresh_motion()  # the job is over: the last segment's motion, posed here if need be
             if self._plots_stale:
                 self._plots_stale = False
                 self.plots.set_motion(self.motion)
@@ -594,6 +641,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.generation.shutdown()
+        self._finish_posing()
         self.music.shutdown()
         self.playback.pause()
         self.files.close_cleanly()
