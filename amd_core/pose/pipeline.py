@@ -9,9 +9,10 @@ and `amd convert` all call, so a file holds exactly what was previewed:
 2. contacts from the model's channels confirmed by height and speed, and foot lock
    (`amd_core.pose.foot_lock`), unless it is turned off.
 
-The solve is per frame, so a timeline is solved segment by segment (with a few frames of
-context on each side, so the twist smoothing sees across seams); a `SolveCache` remembers
-each segment's rotations, and the studio re-solves only the segments whose joints changed.
+The solve is per frame, so a timeline is solved segment by segment (with the last frames of
+the segment before as context, so the twist smoothing sees across the seam); a `SolveCache`
+remembers each segment's rotations, and the studio re-solves only the segments whose joints
+(or whose predecessor's last frames) changed: a new segment at the end costs one solve.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from amd_core.pose.solve import rig_offsets, solve_rigid_motion
 from amd_core.rotations import qfix
 from amd_core.skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS
 
-CONTEXT_FRAMES = 10  # frames solved beyond each end of a segment, then dropped
+CONTEXT_FRAMES = 10  # frames of the segment before solved with each segment, then dropped
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,7 +106,7 @@ def posed_motion(
     offsets = rig_offsets(joints[bounds[0] : bounds[1]])
     local = np.empty((frames, NUM_JOINTS, 4))
     for start, stop in zip(bounds[:-1], bounds[1:]):
-        low, high = max(start - CONTEXT_FRAMES, 0), min(stop + CONTEXT_FRAMES, frames)
+        low, high = max(start - CONTEXT_FRAMES, 0), stop  # context before only: appending leaves it
         key = _key(joints[low:high], offsets, start - low, stop - low)
         solved = cache.get(key) if cache is not None else None
         if solved is None:

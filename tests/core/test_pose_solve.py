@@ -78,11 +78,17 @@ def test_segments_solved_alone_match_and_are_cached(timeline):
     again = posed_motion(timeline.joints, timeline.features, timeline.seam_frames, cache=cache)
     assert cache.hits == len(timeline.seam_frames) + 1
     np.testing.assert_array_equal(first.joints(), again.joints())
-    # a later segment regenerated: the earlier ones are taken from the cache
+    # the last segment regenerated: every one before it is taken from the cache
+    segments = len(timeline.seam_frames) + 1
     changed = timeline.joints.copy()
     changed[timeline.seam_frames[-1]:] += np.array([0.0, 0.0, 0.05], dtype=np.float32)
     posed_motion(changed, timeline.features, timeline.seam_frames, cache=cache)
-    assert cache.hits == len(timeline.seam_frames) + 1 + len(timeline.seam_frames) - 1
+    assert cache.hits == segments + segments - 1
+    # a timeline growing segment by segment solves each segment once
+    fresh, last = SolveCache(), timeline.seam_frames[-1]
+    posed_motion(timeline.joints[:last], timeline.features[:last], timeline.seam_frames[:-1], cache=fresh)
+    posed_motion(timeline.joints, timeline.features, timeline.seam_frames, cache=fresh)
+    assert fresh.misses == segments and fresh.hits == segments - 1
 
 
 def test_decoded_real_features_with_contacts(reference_clip):
