@@ -35,6 +35,10 @@ JOINT_COLOUR = np.array([0.93, 0.92, 0.90], np.float32)
 CONTACT_COLOUR = np.array([1.0, 0.22, 0.38], np.float32)
 PREVIEW_COLOUR = np.array([0.9, 0.94, 1.0], np.float32)
 PREVIEW_ALPHA = 0.4
+# Colour blended over what is there; the target's alpha stays 1. A Qt widget composes its GL
+# framebuffer as premultiplied colour, so a translucent draw that lowered it would make bright
+# decals (a white mark) wrap to black in the window.
+OVER_KEEPING_ALPHA = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE)
 
 
 class RendererReleasedError(AmdError, RuntimeError):
@@ -216,7 +220,7 @@ class SkeletonRenderer:
         if shadow_on:
             self._shadow.receive(view_proj, floor)
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.BLEND)
-        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.blend_func = OVER_KEEPING_ALPHA
         if options.stage:
             self._stage.render(view_proj, floor)
         if motion is not None and options.root_path:
@@ -236,7 +240,7 @@ class SkeletonRenderer:
         bone_colours = np.broadcast_to(PREVIEW_COLOUR, (self._preview_skeleton.bone_count, 3))
         self._preview_skeleton.set_pose(pose, joint_colours, bone_colours)
         self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self.ctx.blend_func = OVER_KEEPING_ALPHA
         self._preview_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=PREVIEW_ALPHA, rim=0.8)
 
     def _joint_colours(self, contacts: np.ndarray) -> np.ndarray:

@@ -128,3 +128,20 @@ def test_the_stage_layer_can_be_hidden_and_cleared(gl_ctx):
     finally:
         target.release()
         renderer.release()
+
+
+def test_translucent_layers_leave_the_target_opaque(gl_ctx):
+    # a Qt widget composes its framebuffer as premultiplied colour: an alpha below 1 under a
+    # white ring would show it black in the window
+    renderer = SkeletonRenderer(gl_ctx)
+    target = OffscreenTarget(gl_ctx, *SIZE)
+    try:
+        renderer.set_stage_scene(scene())
+        renderer.set_preview(np.tile([[0.0, 1.0, 1.0]], (22, 1))[None].astype(np.float32)
+                             + np.linspace(0, 0.5, 22)[None, :, None].astype(np.float32))
+        renderer.draw(0.0, audience_camera(), *SIZE, target.framebuffer)
+        alpha = np.frombuffer(target.framebuffer.read(components=4, alignment=1), np.uint8)[3::4]
+        assert alpha.min() == 255
+    finally:
+        target.release()
+        renderer.release()
