@@ -91,8 +91,10 @@ def main() -> int:
     parser.add_argument("--model", default="default")
     parser.add_argument("--segments", type=int, default=20)
     parser.add_argument("--frames", type=int, default=100)
-    parser.add_argument("--steps", type=int, default=50)
+    parser.add_argument("--steps", type=int, default=None, help="default: the checkpoint's")
     parser.add_argument("--guidance", type=float, default=None)
+    parser.add_argument("--sampler", choices=("amd", "ddim"), default=None, help="default: the checkpoint's")
+    parser.add_argument("--eta", type=float, default=None, help="DDIM eta (default: the checkpoint's)")
     parser.add_argument("--seeds", type=int, default=1, help="timelines per setting (different seeds)")
     parser.add_argument("--methods", nargs="+", default=list(SEAM_METHODS), choices=SEAM_METHODS)
     parser.add_argument("--modes", nargs="+", default=list(GUIDANCE_MODES), choices=GUIDANCE_MODES)
@@ -106,7 +108,7 @@ def main() -> int:
     checkpoint = load_checkpoint(args.model)
     prompts = [PROMPTS[i % len(PROMPTS)] for i in range(args.segments)]
     print(f"model {checkpoint.name} ({checkpoint.content_hash[:8]}), {args.segments} segments x {args.frames} frames, "
-          f"{args.steps} steps, {args.seeds} timeline(s) per row")
+          f"{args.steps} steps, sampler {args.sampler or 'the model default'}, {args.seeds} timeline(s) per row")
     header = (f"{'seam':<12} {'guidance':<10} {'peak jerk':>10} {'x real':>7} {'worst':>7} "
               f"{'mid-segment':>11} {'foot pop cm':>12} {'p99 inside':>11} {'sliding':>8} {'s/segment':>10}")
     print(header)
@@ -114,7 +116,8 @@ def main() -> int:
     for method in args.methods:
         for mode in args.modes:
             generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance, seam=method,
-                                                  guidance_mode=mode, dtype=preferred_dtype("cpu"))
+                                                  guidance_mode=mode, sampler=args.sampler, eta=args.eta,
+                                                  dtype=preferred_dtype("cpu"))
             rows, started = [], time.perf_counter()
             for seed in range(args.seeds):
                 requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
