@@ -43,8 +43,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--compound-repeats", type=int, default=3, help="runs of the compound comparison (default 3)")
     parser.add_argument("--compound-pairs", type=int, help="use at most this many test pairs")
     parser.add_argument("--steps", type=int, default=10, help="sampling steps per segment (default 10)")
-    parser.add_argument("--guidance", type=float, default=2.5, help="classifier-free guidance weight (default 2.5)")
-    parser.add_argument("--sampler", default="amd", choices=("amd", "ddim"))
+    parser.add_argument("--guidance", type=float, default=None,
+                        help="classifier-free guidance weight (default: the checkpoint's, else 2.5)")
+    parser.add_argument("--sampler", default=None, choices=("amd", "ddim"), help="default: the checkpoint's, else amd")
+    parser.add_argument("--eta", type=float, default=None, help="DDIM eta (default: the checkpoint's, else 0)")
+    parser.add_argument("--guidance-mode", default=None, choices=("paper", "keep_past"),
+                        help="default: the checkpoint's, else paper")
+    parser.add_argument("--seam", default=None, choices=("none", "inertialize"),
+                        help="how continuations join their past (default: the checkpoint's, else inertialize)")
     parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
     parser.add_argument("--only", action="append", choices=("single", "compound", "duration", "adherence", "music"),
                         help="run only this part (repeatable); default: all four, and music for a music model")
@@ -91,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     parts = tuple(p for p in parts if p != "music")
     if not parts:
         return 0
-    sampling = SamplingSettings(steps=args.steps, guidance=args.guidance, sampler=args.sampler, bf16=args.bf16)
+    sampling = SamplingSettings(steps=args.steps, bf16=args.bf16, **_sampling_choices(args))
     plan = EvaluationPlan(
         model=args.model,
         data=args.data,
@@ -119,6 +125,26 @@ def run(args: argparse.Namespace) -> int:
     if args.report is not None:
         print(f"report written to {write_report(args.report, results)}")
     return 0
+
+
+def _sampling_choices(args: argparse.Namespace) -> dict:
+    """Guidance, sampler, eta, guidance mode and seam: the flags, else the checkpoint's stored settings."""
+    from amd_core.checkpoint import find_checkpoint, read_verified_config
+
+    try:
+        stored = read_verified_config(find_checkpoint(args.model)).diffusion
+    except Exception:  # an unreadable checkpoint is reported by the evaluation itself
+        stored = {}
+    choices = {}
+    for name in ("guidance", "sampler", "eta", "guidance_mode", "seam"):
+        value = getattr(args, name)
+        if value is None and name in stored:
+            value = stored[name]
+        if value is not None:
+            choices[name] = value
+    if choices.get("seam") == "prefix":
+        choices["seam"] = "inertialize"  # the batched evaluation joins seams by inertialization
+    return choices
 
 
 def _takes_music(model: str) -> bool:

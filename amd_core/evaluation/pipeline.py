@@ -133,7 +133,8 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         from amd_core.generation.generator import Generator
 
         generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
-                                              sampler=sampling.sampler,
+                                              sampler=sampling.sampler, eta=sampling.eta,
+                                              guidance_mode=sampling.guidance_mode, seam=sampling.seam,
                                               dtype=torch.bfloat16 if sampling.bf16 else None)
         adherence = evaluate_adherence(generator, load_prompts(plan.adherence_prompts), plan.adherence, log=say)
     info["seconds"] = round(time.perf_counter() - started, 1)
