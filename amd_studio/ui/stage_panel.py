@@ -189,9 +189,13 @@ class StagePanel(QWidget):
                 self.mark_x.setValue(mark.x)
                 self.mark_z.setValue(mark.z)
                 self.has_facing.setChecked(mark.facing is not None)
-                if mark.facing is not None:
-                    self.facing.setValue(round(math.degrees(math.remainder(mark.facing, 2 * math.pi))))
-            else:
+                # ticking "Facing" on a mark without one starts facing the front (0)
+                facing = 0.0 if mark.facing is None else math.degrees(math.remainder(mark.facing, 2 * math.pi))
+                self.facing.setValue(round(facing))
+            else:  # nothing to show: not another segment's numbers
+                self.mark_x.setValue(0.0)
+                self.mark_z.setValue(0.0)
+                self.facing.setValue(0.0)
                 self.has_facing.setChecked(False)
             self.mark_hint.setVisible(segment is not None and mark is None)
             points = len(segment.path) if segment is not None else 0
