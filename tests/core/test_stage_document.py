@@ -150,3 +150,20 @@ def test_damaged_stage_data_is_reported_with_its_place(tmp_path: Path, damage, m
     path.write_text(json.dumps(document))
     with pytest.raises(FileFormatError, match=message):
         load_project(path)
+
+
+def test_amd_generate_keeps_marks_and_reports_in_the_project_it_writes(tmp_path: Path):
+    from types import SimpleNamespace
+
+    from amd_core.commands.generate import _write
+    from amd_core.generation.requests import SegmentResult
+
+    results = [SegmentResult(0, "a person walks forward", 1, 40, np.zeros((40, 263), np.float32),
+                             extra={"stage": {"reachable": True, "end_error": 0.1, "facing_error_degrees": 4.0}}),
+               SegmentResult(1, "a person bows", 2, 40, np.zeros((40, 263), np.float32))]
+    args = SimpleNamespace(frames=["40"], to=["1,2,90", "-"], model="default", music=None, start=None, foot_lock=True)
+    path = tmp_path / "marked.amdproj"
+    _write(path, results, None, SimpleNamespace(content_hash="abc"), args)
+    timeline = load_project(path)
+    assert timeline[0].mark == Mark(1.0, 2.0, math.radians(90)) and timeline[1].mark is None
+    assert timeline[0].take.stage == StageReport(True, 0.1, 4.0) and timeline[1].take.stage is None
