@@ -12,6 +12,11 @@ centimetres at the seam, and at 20 fps a jump is a pop. Three ways to join (`SEA
                  Applied in the 263-d feature space, to the channels the decoder reads (root
                  velocities, root height, joint positions) and to the rotations and velocities
                  that go with them, so joints, rotations and exporters see one motion.
+                 The model sometimes holds the past pose for a few rows and then jumps to
+                 its own in one frame (a hand or foot moving a metre at once): the blend is
+                 then applied after that jump (the last of the first `JUMP_SEARCH` rows whose
+                 step is far beyond the segment's own frame-to-frame motion), and the rows
+                 before it hold the past's last pose instead of snapping.
   "prefix"       the new segment is sampled `frames` rows longer, those first rows inpainted
                  with the previous segment's last rows (known values held in every estimate)
                  and then cut off: the model itself draws the seam inside its own window. The
@@ -29,6 +34,8 @@ from amd_core.features import FeatureLayout
 SEAM_METHODS = ("none", "inertialize", "prefix")
 DEFAULT_SEAM = "inertialize"
 SEAM_FRAMES = 10  # half a second at 20 fps
+JUMP_SEARCH = 12  # rows after the seam where the model's own jump is looked for
+JUMP_FACTOR = 3.0  # a step this many times the segment's 95th percentile step is a jump
 
 _LAYOUT = FeatureLayout
 # Channels that hold a pose (their offset decays with the pose's velocity matched too) and
@@ -50,8 +57,41 @@ def _hermite(frames: int, total: int) -> tuple[np.ndarray, np.ndarray]:
     return 2 * s**3 - 3 * s**2 + 1, (s**3 - 2 * s**2 + s) * total
 
 
+def _joint_steps(rows: np.ndarray) -> np.ndarray:
+    """Largest root-relative joint displacement between consecutive rows (len(rows) - 1,), metres."""
+    local = rows[:, _LAYOUT.ric].reshape(len(rows), -1, 3)
+    return np.linalg.norm(np.diff(local, axis=0), axis=-1).max(axis=-1)
+
+
+def jump_row(previous: np.ndarray, features: np.ndarray, search: int = JUMP_SEARCH) -> int:
+    """The row where the segment really starts: 0, or the row after the last jump the model made early on."""
+    rows = np.concatenate([previous[-1:], features], axis=0)
+    steps = _joint_steps(rows)  # steps[k]: from row k-1 of the segment (the past's last at k=0) to row k
+    if len(steps) < search + 4:
+        return 0
+    typical = float(np.percentile(steps[search:], 95))
+    jumps = np.nonzero(steps[1:search] > JUMP_FACTOR * max(typical, 0.01))[0]
+    return int(jumps[-1]) + 1 if len(jumps) else 0
+
+
 def inertialize(previous: np.ndarray, features: np.ndarray, frames: int = SEAM_FRAMES) -> np.ndarray:
     """`features` (F, 263) of the segment after `previous` (P, 263), its start blended onto it."""
+    previous = np.asarray(previous, dtype=np.float64)
+    features = np.asarray(features, dtype=np.float64)
+    if previous.ndim == 2 and features.ndim == 2 and previous.shape[1] == features.shape[1] and len(features) > 2:
+        start = jump_row(previous, features)
+        if start > 0:
+            # The rows before the model's jump hold the past pose (with its velocities) instead of
+            # snapping; the blend then runs from there into what the model drew after the jump.
+            head = features[:start].copy()
+            head[:, _POSE] = previous[-1, _POSE]
+            head[:, _VELOCITY] = previous[-1, _VELOCITY]
+            tail = _inertialize(np.concatenate([previous, head], axis=0), features[start:], frames)
+            return np.concatenate([head, tail], axis=0).astype(np.float32)
+    return _inertialize(previous, features, frames)
+
+
+def _inertialize(previous: np.ndarray, features: np.ndarray, frames: int) -> np.ndarray:
     previous = np.asarray(previous, dtype=np.float64)
     features = np.asarray(features, dtype=np.float64)
     if previous.ndim != 2 or features.ndim != 2 or previous.shape[1] != features.shape[1]:

@@ -114,3 +114,16 @@ def test_keep_past_guidance_drops_only_the_text(default_checkpoint):
     with pytest.raises(InvalidInputError, match="seam"):
         Generator.from_checkpoint(default_checkpoint, seam="glue")
     assert SEAM_FRAMES >= 4
+
+
+def test_a_jump_the_model_makes_just_after_the_seam_is_blended_away():
+    rng = np.random.default_rng(1)
+    previous = np.cumsum(rng.normal(0, 0.002, (40, FEATURE_DIM)), axis=0)
+    after = np.cumsum(rng.normal(0, 0.002, (80, FEATURE_DIM)), axis=0)
+    after[:3] = previous[-1]  # the model holds the past pose for three rows...
+    after[3:] += 0.3 - after[3] + previous[-1]  # ...then jumps 30 cm at once
+    blended = inertialize(previous, after)
+    ric = slice(4, 67)
+    steps = np.abs(np.diff(np.concatenate([previous[-1:], blended])[:, ric], axis=0)).max(axis=-1)
+    assert steps.max() < 0.1, steps[:12]
+    np.testing.assert_allclose(blended[20:], after[20:], atol=1e-5)  # the rest is the model's own
