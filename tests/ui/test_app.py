@@ -19,6 +19,8 @@ def test_first_start_opens_the_example_as_an_untitled_project():
     assert EXAMPLE_PROJECT.exists()
     assert [s.prompt for s in timeline.segments] == [
         "a person walks forward", "a person waves the right hand", "a person walks backward"]
+    # blocked on the stage: it walks up to a mark, waves, and backs away to face the audience
+    assert (timeline[0].mark.x, timeline[0].mark.z) == (0.0, 2.5) and timeline[2].mark.facing == 0.0
 
 
 def test_a_project_on_the_command_line_is_opened(tmp_path: Path):
