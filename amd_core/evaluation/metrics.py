@@ -216,8 +216,18 @@ class Interval:
 
 
 def confidence_interval(values) -> Interval:
-    """Mean and 1.96 * std / sqrt(n) (population std), as T2M's get_metric_statistics reports."""
+    """Mean and the half-width of its 95% interval from Student's t with n - 1 degrees of freedom.
+
+    T2M's get_metric_statistics uses 1.96 times the population std over sqrt(n), which is right
+    for its 20 runs but far too narrow for the 3 to 5 runs a CPU can afford (t = 4.30 at n = 3);
+    at n = 20 the two differ by 6%. One run has no interval (0).
+    """
+    from scipy.stats import t as student_t
+
     runs = np.asarray(values, dtype=np.float64).reshape(-1)
     if runs.size == 0:
         raise InvalidInputError("no runs to summarise")
-    return Interval(float(runs.mean()), float(1.96 * runs.std() / np.sqrt(runs.size)), int(runs.size))
+    if runs.size == 1:
+        return Interval(float(runs[0]), 0.0, 1)
+    half = student_t.ppf(0.975, runs.size - 1) * runs.std(ddof=1) / np.sqrt(runs.size)
+    return Interval(float(runs.mean()), float(half), int(runs.size))

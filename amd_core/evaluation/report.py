@@ -243,7 +243,7 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
         f"`{info.get('data_id', '?')}` with the evaluator in `{info.get('evaluator', '?')}`. Sampling: "
         f"{info.get('steps')} steps of the `{info.get('sampler')}` sampler, guidance {info.get('guidance')}, "
         f"the real lengths. Every metric is the mean over repeated runs ± the half-width of its 95% interval "
-        f"(1.96 σ / √n). Made by `amd eval` in {info.get('seconds', 0):.0f} s.\n")
+        f"(Student's t with n - 1 degrees of freedom, s / √n). Made by `amd eval` in {info.get('seconds', 0):.0f} s.\n")
     if results.evaluator_retrieval:
         r = results.evaluator_retrieval
         parts.append("## The evaluator\n")

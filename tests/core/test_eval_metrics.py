@@ -152,11 +152,14 @@ def test_confidence_interval_formula():
     values = [1.0, 2.0, 3.0, 4.0]
     interval = confidence_interval(values)
     assert interval.mean == pytest.approx(2.5)
-    # population std of 1..4 is sqrt(1.25); 1.96 * sqrt(1.25) / sqrt(4)
-    assert interval.half_width == pytest.approx(1.96 * np.sqrt(1.25) / 2)
+    # sample std of 1..4 is sqrt(5/3); t(0.975, 3 degrees of freedom) = 3.182
+    assert interval.half_width == pytest.approx(3.1824 * np.sqrt(5 / 3) / 2, rel=1e-4)
     assert interval.runs == 4
     assert confidence_interval([7.0]).half_width == 0.0
-    assert interval.format(2) == "2.50 ± 1.10"
+    assert interval.format(2) == "2.50 ± 2.05"
+    # with many runs it approaches T2M's 1.96 sigma / sqrt(n)
+    many = np.random.default_rng(0).normal(0, 1, 400)
+    assert confidence_interval(many).half_width == pytest.approx(1.96 * many.std() / 20, rel=0.01)
     with pytest.raises(InvalidInputError):
         confidence_interval([])
 
