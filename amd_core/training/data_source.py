@@ -30,14 +30,23 @@ class TrainingData:
     licence: str
 
     def duration_pairs(self, split: str) -> tuple[list[str], np.ndarray, np.ndarray]:
-        """(caption, frames, group) of every captioned clip of a split, for the duration predictor."""
+        """(caption, frames, group) of every captioned clip of a split, for the duration predictor.
+
+        A clip and its mirror image are one group: they have the same length, so a fold that
+        held out one and trained on the other would stop the predictor's training far too late.
+        """
+        from amd_core.data.mirror import MIRROR_PREFIX
+
         pool = self.train if split == "train" else self.val
         captions, frames, groups = [], [], []
-        for index, clip in enumerate(pool.clips):
+        group_of: dict[str, int] = {}
+        for clip in pool.clips:
+            source = clip.name.removeprefix(MIRROR_PREFIX)
+            group = group_of.setdefault(source, len(group_of))
             for caption in clip.captions:
                 captions.append(caption)
                 frames.append(clip.motion.shape[0])
-                groups.append(index)
+                groups.append(group)
         return captions, np.asarray(frames, dtype=np.int64), np.asarray(groups, dtype=np.int64)
 
 

@@ -1,0 +1,29 @@
+"""The shipped default model: its sampling settings, its training captions, and what it tells a user."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from amd_core.checkpoint import load_checkpoint
+from amd_core.cli import main
+from amd_core.generation.generator import Generator
+
+
+def test_the_default_samples_with_the_settings_its_card_measured():
+    torch.set_num_threads(1)
+    generator = Generator.from_checkpoint(load_checkpoint("default"))
+    assert (generator.sampler, generator.eta, generator.guidance_mode, generator.seam) == (
+        "ddim", 0.5, "keep_past", "inertialize")
+    assert Generator.from_checkpoint(load_checkpoint("default"), sampler="amd").sampler == "amd"  # a flag wins
+
+
+def test_a_prompt_far_from_the_training_captions_is_flagged(tmp_path, capsys):
+    out = tmp_path / "x.npy"
+    assert main(["generate", "plays the violin", "--frames", "40", "--steps", "2", "--out", str(out), "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "far from anything the model was trained on" in printed and "nearest" in printed
+    assert main(["generate", "somebody strolls forward", "--frames", "40", "--steps", "2", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert "far from anything" not in capsys.readouterr().out
+    assert np.load(out).shape == (40, 22, 3)
