@@ -49,6 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--eta", type=float, default=None, help="DDIM eta (default: the checkpoint's, else 0)")
     parser.add_argument("--guidance-mode", default=None, choices=("paper", "keep_past"),
                         help="default: the checkpoint's, else paper")
+    parser.add_argument("--smoothing", type=float, default=None,
+                        help="temporal low-pass of generated segments, Gaussian sigma in frames (default: the checkpoint's)")
     parser.add_argument("--seam", default=None, choices=("none", "inertialize"),
                         help="how continuations join their past (default: the checkpoint's, else inertialize)")
     parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
@@ -136,7 +138,7 @@ def _sampling_choices(args: argparse.Namespace) -> dict:
     except Exception:  # an unreadable checkpoint is reported by the evaluation itself
         stored = {}
     choices = {}
-    for name in ("guidance", "sampler", "eta", "guidance_mode", "seam"):
+    for name in ("guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
         value = getattr(args, name)
         if value is None and name in stored:
             value = stored[name]

@@ -60,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--sampler", choices=("amd", "ddim"), default=None,
                         help="the paper's denoise/re-diffuse sampler or DDIM (default: the model's)")
     parser.add_argument("--eta", type=float, default=None, help="DDIM noise, 0..1 (default: the model's)")
+    parser.add_argument("--smoothing", type=float, default=None,
+                        help="temporal low-pass of each generated segment, a Gaussian's sigma in frames "
+                             "(0 = off; default: the model's, 1 frame for the default model)")
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
@@ -209,7 +212,8 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(
         checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
-        guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, dtype=sampling_dtype(args.precision))
+        guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
+        dtype=sampling_dtype(args.precision))
     for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
         familiarity = generator.familiarity(prompt)
         if familiarity is not None and familiarity.warning():

@@ -135,6 +135,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
                                               sampler=sampling.sampler, eta=sampling.eta,
                                               guidance_mode=sampling.guidance_mode, seam=sampling.seam,
+                                              smoothing=sampling.smoothing,
                                               dtype=torch.bfloat16 if sampling.bf16 else None)
         adherence = evaluate_adherence(generator, load_prompts(plan.adherence_prompts), plan.adherence, log=say)
     info["seconds"] = round(time.perf_counter() - started, 1)

@@ -18,7 +18,7 @@ import torch
 
 from amd_core.diffusion.sampler import sample
 from amd_core.errors import CheckpointError, InvalidInputError
-from amd_core.generation.seams import inertialize
+from amd_core.generation.seams import inertialize, smooth_rows
 from amd_core.model.condition import DenoiserCondition
 
 
@@ -33,6 +33,7 @@ class SamplingSettings:
     eta: float = 0.0
     # How a continuation joins its past, as the studio joins it ("prefix" is not batched).
     seam: str = "inertialize"
+    smoothing: float = 0.0  # Gaussian sigma in frames, as the generator low-passes its segments
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.batch_size < 1:
@@ -107,6 +108,9 @@ def generate_segments(
             results[index] = features[row, : int(lengths[index])]
             if with_past and settings.seam == "inertialize":
                 results[index] = inertialize(past[index].features, results[index])
+            if settings.smoothing > 0:
+                results[index] = smooth_rows(past[index].features if with_past else None, results[index],
+                                             settings.smoothing)
     return results  # type: ignore[return-value]
 
 

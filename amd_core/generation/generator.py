@@ -28,7 +28,7 @@ from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
 from amd_core.duration import DurationEstimate
-from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split
+from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split, smooth_rows
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
@@ -41,7 +41,7 @@ from amd_core.text.encoder import TextEncoder
 
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
-SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames")
+SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing")
 
 
 class Generator:
@@ -63,6 +63,7 @@ class Generator:
         eta: float = 0.0,
         seam: str = DEFAULT_SEAM,
         seam_frames: int = SEAM_FRAMES,
+        smoothing: float = 0.0,
     ):
         if sampler not in SAMPLERS:
             raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)}")
@@ -70,6 +71,8 @@ class Generator:
             raise InvalidInputError(f"unknown guidance mode {guidance_mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
         if not (isinstance(eta, (int, float)) and eta >= 0):
             raise InvalidInputError(f"the DDIM eta must be a number >= 0, got {eta!r}")
+        if not (isinstance(smoothing, (int, float)) and 0.0 <= smoothing <= 5.0):
+            raise InvalidInputError(f"the smoothing is a Gaussian's sigma in frames, 0..5, got {smoothing!r}")
         if not isinstance(seam_frames, int) or seam_frames < 1:
             raise InvalidInputError(f"the seam needs a whole number of frames >= 1, got {seam_frames!r}")
         if not isinstance(steps, int) or steps < 1:
@@ -92,6 +95,7 @@ class Generator:
         self.eta = float(eta)
         self.seam = check_seam(seam)
         self.seam_frames = seam_frames
+        self.smoothing = float(smoothing)
         self.caption_index = None  # the training captions, when the checkpoint has them
 
     def familiarity(self, prompt: str):
@@ -241,21 +245,27 @@ class Generator:
         else:
             cond = self.condition(request.prompt, frames, previous, request.music)
             stream = self.sample_features(cond, request.seed, index, correction=correction)
-        blend = joined and self.seam == "inertialize"
         for item in stream:
             if isinstance(item, Progress):
-                if blend:  # the preview shows the seam as the result will have it
-                    item = Progress(item.segment_index, item.step, item.total_steps, item.t,
-                                    inertialize(previous.features, item.preview_features, self.seam_frames))
-                yield item
+                # The preview shows the seam and the smoothing as the result will have them.
+                yield Progress(item.segment_index, item.step, item.total_steps, item.t,
+                               self._finished_rows(previous, item.preview_features))
             else:
-                if blend:
-                    item = inertialize(previous.features, item, self.seam_frames)
+                item = self._finished_rows(previous, item)
                 extra = {"seam": self.seam if joined else "none"}
                 if guidance is not None:
                     item = guidance.finish(item)
                     extra["stage"] = guidance.report(item)
                 yield SegmentResult(index, request.prompt, request.seed, frames, item, duration, extra=extra)
+
+    def _finished_rows(self, previous: SegmentResult | None, rows: np.ndarray) -> np.ndarray:
+        """The sampled rows joined to the previous segment (the seam method) and low-passed."""
+        joined = previous is not None and self.past_frames > 0
+        if joined and self.seam == "inertialize":
+            rows = inertialize(previous.features, rows, self.seam_frames)
+        if self.smoothing > 0:
+            rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
+        return rows
 
     def _root_guidance(self, request: SegmentRequest, frames: int, previous: SegmentResult | None,
                        before: np.ndarray | None):

@@ -123,3 +123,28 @@ def prefix_split(previous: np.ndarray, past_frames: int, prefix_frames: int) -> 
     prefix_frames = max(0, min(prefix_frames, len(previous) - 2))
     cut = len(previous) - prefix_frames
     return previous[max(0, cut - past_frames):cut], previous[cut:]
+
+
+SMOOTHING_CONTEXT = 8  # rows of the previous segment the low-pass reads (never changes)
+
+
+def smooth_rows(previous: np.ndarray | None, features: np.ndarray, sigma: float) -> np.ndarray:
+    """`features` (F, 263) low-passed along time by a Gaussian of `sigma` frames.
+
+    The sampler leaves a tremor of a few frames' period on the joints (the jerk of a generated
+    walk was 3-6 times a captured one's); captured motion is low-passed the same way (6-10 Hz)
+    before anyone sees it. Sigma 1 frame (50 ms) halves the response at about 3.7 Hz and keeps
+    waves (2-3 Hz) waving. The previous segment's last rows are read as context (so the seam
+    is filtered as one motion) but not changed; foot contacts are left as they are.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    features = np.asarray(features, dtype=np.float64)
+    if sigma <= 0 or len(features) < 3:
+        return features.astype(np.float32)
+    context = np.zeros((0, features.shape[1])) if previous is None else np.asarray(previous, dtype=np.float64)[-SMOOTHING_CONTEXT:]
+    rows = np.concatenate([context, features], axis=0)
+    channels = slice(0, _LAYOUT.foot_contact.start)
+    out = features.copy()
+    out[:, channels] = gaussian_filter1d(rows[:, channels], sigma, axis=0, mode="nearest")[len(context):]
+    return out.astype(np.float32)

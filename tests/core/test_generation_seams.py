@@ -127,3 +127,23 @@ def test_a_jump_the_model_makes_just_after_the_seam_is_blended_away():
     steps = np.abs(np.diff(np.concatenate([previous[-1:], blended])[:, ric], axis=0)).max(axis=-1)
     assert steps.max() < 0.1, steps[:12]
     np.testing.assert_allclose(blended[20:], after[20:], atol=1e-5)  # the rest is the model's own
+
+
+def test_smoothing_takes_the_tremor_out_and_keeps_the_motion(default_checkpoint):
+    from amd_core.evaluation.seams import jerk_magnitude
+    from amd_core.generation.seams import smooth_rows
+
+    raw = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=0.0))
+    smooth = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=1.0))
+    raw_joints, smooth_joints = stitch(raw).joints, stitch(smooth).joints
+    assert np.median(jerk_magnitude(smooth_joints)) < 0.5 * np.median(jerk_magnitude(raw_joints))
+    # the walk still travels as far, the hand still goes as high
+    assert abs(smooth_joints[79, 0, 2] - raw_joints[79, 0, 2]) < 0.05
+    assert abs(smooth_joints[80:160, 21, 1].max() - raw_joints[80:160, 21, 1].max()) < 0.1
+    # the previous segment is read, never changed; contacts stay as the model set them
+    rows = np.random.default_rng(0).normal(size=(30, FEATURE_DIM))
+    previous = np.random.default_rng(1).normal(size=(30, FEATURE_DIM))
+    kept = previous.copy()
+    smoothed = smooth_rows(previous, rows, 1.0)
+    np.testing.assert_array_equal(previous, kept)
+    np.testing.assert_allclose(smoothed[:, 259:], rows[:, 259:], atol=1e-6)
