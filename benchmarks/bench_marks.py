@@ -6,7 +6,7 @@ For travelling prompts (walks, runs, backward walks) and standing ones (gestures
 generated as the second segment of a two-segment timeline, it draws a random mark 1-5 m from
 where the segment starts (and, for half of them, a facing), or a random 3-point floor path,
 and prints: end-point error and facing error (mean and worst), path deviation, the share the
-kinematic probe still names as the prompt's action, the peak jerk at the seam, the share of
+kinematic probe still reads as the prompt's kind of action (travelling, hand gesture, bow), the peak jerk at the seam, the share of
 contact frames sliding faster than 0.25 m/s, and the sampling time, each against the same
 prompts and seeds generated without marks. Marks beyond what the segment can travel at the
 guidance's speed limit are counted apart (reported as unreachable by the generator).
@@ -30,7 +30,7 @@ from bench_seams import sliding_share  # noqa: E402
 
 from amd_core.checkpoint import load_checkpoint  # noqa: E402
 from amd_core.diffusion.sampler import preferred_dtype  # noqa: E402
-from amd_core.evaluation.probe import probe  # noqa: E402
+from amd_core.evaluation.probe import kind_of, probe  # noqa: E402
 from amd_core.evaluation.seams import seam_jerk_curve  # noqa: E402
 from amd_core.generation.generator import Generator  # noqa: E402
 from amd_core.generation.requests import SegmentRequest, SegmentResult  # noqa: E402
@@ -58,7 +58,9 @@ def _scores(results: list[SegmentResult], expected: str) -> dict:
     seam = motion.seam_frames[0]
     second = motion.joints[seam:]
     return {
-        "adheres": probe(second).label == expected,
+        # A walk toward a mark off to the side is no longer "forward": what must hold is its kind
+        # (travelling, a hand gesture, a bow), as the probe reads it.
+        "adheres": kind_of(probe(second).label) == kind_of(expected),
         "seam_jerk": float(seam_jerk_curve(motion.joints, seam).max()),
         "sliding": sliding_share(second, motion.features[seam:, 259:263]),
     }
