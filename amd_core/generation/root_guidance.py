@@ -36,6 +36,7 @@ MAX_SPEED = 3.0          # m/s, a brisk run: farther marks are clipped to what t
 FADE_IN_FRAMES = 10      # frames at the start of a segment the guidance never moves
 TRAVELLING = 0.02        # metres per frame (0.4 m/s) from which the body fully turns with its path
 TURN_SMOOTHING = 3.0     # frames (Gaussian sigma) over which heading changes are smoothed
+PATH_BLEND_FRAMES = 20   # frames over which the root eases from its own way onto a drawn path
 
 
 def _padded(root_rows: np.ndarray) -> np.ndarray:
@@ -134,7 +135,7 @@ class RootGuidance:
         own = np.where(still, heading[1:], _direction(steps))
         turn[1:] = moving * _wrap(_direction(new_steps) - own)
         turn = gaussian_filter1d(np.unwrap(turn), TURN_SMOOTHING, mode="nearest")
-        turn *= np.clip(k / FADE_IN_FRAMES, 0.0, 1.0) * (k >= FADE_IN_FRAMES // 2)
+        turn *= _smoothstep((k - FADE_IN_FRAMES // 2) / FADE_IN_FRAMES)
         new_heading = heading + turn
         if self.mark is not None and self.mark.facing is not None:
             late = _smoothstep((k - frames / 2) / (frames / 2 - 1))
@@ -147,7 +148,10 @@ class RootGuidance:
         lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.path, axis=0), axis=-1))])
         wanted = share * lengths[-1]
         on_path = np.stack([np.interp(wanted, lengths, self.path[:, i]) for i in range(2)], -1)
-        blend = np.clip(np.arange(len(position)) / FADE_IN_FRAMES, 0.0, 1.0)[:, None]
+        # Eased onto the path (zero slope at both ends of the blend): a linear ramp would kink
+        # the root's velocity where it starts and ends, a jerk at the seam.
+        k = np.arange(len(position))
+        blend = _smoothstep((k - FADE_IN_FRAMES // 2) / PATH_BLEND_FRAMES)[:, None]
         return position * (1 - blend) + on_path * blend
 
     @staticmethod
