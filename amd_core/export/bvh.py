@@ -10,14 +10,13 @@ MotionBuilder, Maya) build the armature: a T-pose rig's file opens in its T-pose
 from __future__ import annotations
 
 import io
-import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
+from amd_core.bvh.writer import _euler_degrees, _vector
 from amd_core.atomic_files import write_text_atomically
 from amd_core.bvh.resample import resample_motion
 from amd_core.errors import InvalidInputError
@@ -98,16 +97,3 @@ def _write_joint(out, joint, motion, children, ends, order, scale, depth) -> Non
     if joint in ends:
         out.write(f"{pad}\tEnd Site\n{pad}\t{{\n{pad}\t\tOFFSET {_vector(ends[joint] * scale)}\n{pad}\t}}\n")
     out.write(f"{pad}}}\n")
-
-
-def _vector(values) -> str:
-    return " ".join(f"{v:.6f}" for v in values)
-
-
-def _euler_degrees(quats: np.ndarray, order: str) -> np.ndarray:
-    """Intrinsic Euler angles (F, J, 3) in `order`, unwrapped so no channel jumps by 360 degrees."""
-    frames = quats.shape[0]
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        angles = Rotation.from_quat(quats.reshape(-1, 4), scalar_first=True).as_euler(order, degrees=True)
-    return np.unwrap(angles.reshape(frames, -1, 3), period=360.0, axis=0)

@@ -5,6 +5,7 @@ motion's; FBX goes through Blender or says why it cannot."""
 from __future__ import annotations
 
 import json
+import functools
 import shutil
 import subprocess
 from pathlib import Path
@@ -22,7 +23,15 @@ from amd_core.skeleton_profiles import get_profile, retarget
 
 BLENDER_SCRIPT = Path(__file__).parent / "blender" / "gltf_joint_positions.py"
 BLENDER = shutil.which("blender")
-needs_blender = pytest.mark.skipif(BLENDER is None, reason="Blender is not installed (scripts/setup_env.sh installs it)")
+
+
+def needs_blender(test):
+    """The test command installs Blender (scripts/setup_env.sh): a machine without it fails, not skips."""
+    @functools.wraps(test)
+    def run(*args, **kwargs):
+        assert BLENDER is not None, "Blender is not installed: run scripts/test.sh, which installs it"
+        return test(*args, **kwargs)
+    return run
 
 
 @pytest.fixture(scope="module")
