@@ -146,8 +146,52 @@ def _pick(options: Sequence, generator: torch.Generator):
     return options[int(torch.randint(0, len(options), (1,), generator=generator))]
 
 
+def _action_of(name: str) -> str:
+    """The action label in a clip's name ("mirror-dataset-1_walk-left_tired_002@0-80" -> 'walk-right')."""
+    from amd_core.evaluation.dataset import clip_label
+
+    return clip_label(name.split("@", 1)[0]) or "unlabelled"
+
+
+def balance_weights(names: Sequence[str], balance: float) -> torch.Tensor | None:
+    """Sampling weights that lift rare actions: each clip weighs count(its action) ** -balance.
+
+    0 keeps uniform sampling (None); 1 gives every action the same share. The data holds 15
+    side-step walks for every 70 walking turns, and a model that sees one rarely performs
+    "steps to the left" as a turn; a partial balance lifts such actions without repeating the
+    one-of-a-kind clips (a single kick) into memorisation.
+    """
+    if balance <= 0 or not names:
+        return None
+    actions = [_action_of(name) for name in names]
+    counts: dict[str, int] = {}
+    for action in actions:
+        counts[action] = counts.get(action, 0) + 1
+    return torch.tensor([counts[action] ** -balance for action in actions], dtype=torch.float64)
+
+
+@dataclass(frozen=True)
+class BalancedPool:
+    """A SegmentPool with the weights its clips and pairs are drawn by (None: uniform)."""
+
+    pool: SegmentPool
+    clip_weights: torch.Tensor | None = None
+    pair_weights: torch.Tensor | None = None
+
+    @classmethod
+    def of(cls, pool: SegmentPool, balance: float) -> "BalancedPool":
+        return cls(pool, balance_weights([clip.name for clip in pool.clips], balance),
+                   balance_weights([pair.current.name for pair in pool.pairs], balance))
+
+
+def _pick_weighted(options: Sequence, weights: torch.Tensor | None, generator: torch.Generator):
+    if weights is None:
+        return _pick(options, generator)
+    return options[int(torch.multinomial(weights, 1, generator=generator))]
+
+
 def sample_items(
-    pool: SegmentPool,
+    pool: SegmentPool | BalancedPool,
     batch_size: int,
     pair_fraction: float,
     min_frames: int,
@@ -160,16 +204,18 @@ def sample_items(
     every length the model must generate is trained; a current segment of a pair is cut at its
     end only, so that it still starts where its previous segment stops.
     """
+    weighted = pool if isinstance(pool, BalancedPool) else BalancedPool(pool)
+    pool = weighted.pool
     units = torch.randint(min_frames // 4, max_frames // 4 + 1, (1,), generator=generator)
     length = int(units) * 4
     draws = torch.rand(batch_size, generator=generator)
     items = []
     for draw in draws.tolist():
         if pool.pairs and (draw < pair_fraction or not pool.clips):
-            pair = _pick(pool.pairs, generator)
+            pair = _pick_weighted(pool.pairs, weighted.pair_weights, generator)
             items.append(TrainingItem(pair.current.motion[:length], _pick(pair.current.captions, generator),
                                       pair.previous.motion, _pick(pair.previous.captions, generator)))
         else:
-            clip = _pick(pool.clips, generator)
+            clip = _pick_weighted(pool.clips, weighted.clip_weights, generator)
             items.append(TrainingItem(crop(clip.motion, length, generator), _pick(clip.captions, generator)))
     return items

@@ -41,6 +41,9 @@ class TrainingConfig:
     ema_decay: float = 0.999
     # Share of samples drawn from the pairs file (autoregressive, with a past condition).
     pair_fraction: float = 0.5
+    # Lift of rare actions in sampling (amd_core.training.batches.balance_weights): 0 uniform,
+    # 1 every action drawn equally often.
+    action_balance: float = 0.0
     min_frames: int = 40
     max_frames: int = 196
     # Share of samples that are music segments (needs `amd data music` and a model with
@@ -76,6 +79,9 @@ class TrainingConfig:
             raise InvalidInputError(
                 f"training config: pair_fraction must lie in 0..1, got {self.pair_fraction}"
             )
+        if not 0.0 <= self.action_balance <= 1.0:
+            raise InvalidInputError(
+                f"training config: action_balance must lie in 0..1, got {self.action_balance}")
         for name in ("music_fraction", "music_only_fraction"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InvalidInputError(f"training config: {name} must lie in 0..1, got {getattr(self, name)}")

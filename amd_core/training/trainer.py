@@ -28,7 +28,7 @@ from amd_core.model.config import DenoiserConfig
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.text.factory import make_text_encoder
 from amd_core.training import distributed as dist_tools
-from amd_core.training.batches import SegmentPool, TrainingBatch, assemble_batch, sample_items
+from amd_core.training.batches import BalancedPool, SegmentPool, TrainingBatch, assemble_batch, sample_items
 from amd_core.training.config import TrainingConfig
 from amd_core.training.data_source import load_training_data
 from amd_core.training.ema import WeightAverage
@@ -75,7 +75,7 @@ def _autocast(device: torch.device, enabled: bool):
     return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
 
 
-def _batch(pool: SegmentPool, table: TextEmbeddingTable, rows: dict[str, int], config: TrainingConfig,
+def _batch(pool: SegmentPool | BalancedPool, table: TextEmbeddingTable, rows: dict[str, int], config: TrainingConfig,
            past_frames: int, generator: torch.Generator, device: torch.device,
            music: MusicPool | None = None) -> TrainingBatch:
     music_count = 0
@@ -241,10 +241,12 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
 
     started, first_step = time.perf_counter(), step
     running, counted = 0.0, 0
+    # Validation keeps drawing uniformly, so its loss stays comparable between runs.
+    train_pool = BalancedPool.of(data.train, config.action_balance)
     while step < config.steps:
         for param_group in optimizer.param_groups:
             param_group["lr"] = learning_rate_at(config, step) * param_group.get("lr_scale", 1.0)
-        batch = _batch(data.train, table, rows, config, model_config.max_past_frames, batch_rng, device,
+        batch = _batch(train_pool, table, rows, config, model_config.max_past_frames, batch_rng, device,
                        music.train if music is not None else None)
         with _autocast(device, config.bf16):
             terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng, stats=stats)

@@ -165,6 +165,30 @@ def test_batches_mix_first_segments_and_continuations():
     assert all(40 <= len(item.motion) <= 60 for item in drawn if item.prev_motion is None)
 
 
+def test_action_balance_draws_a_rare_action_more_often_and_zero_keeps_uniform():
+    from amd_core.training.batches import BalancedPool
+
+    rng = np.random.default_rng(0)
+
+    def clip(name):
+        return Clip(rng.normal(size=(40, 263)).astype(np.float32), (name,), name)
+
+    # 9 walking turns for 1 side-step (mirrored: its label is walk-right's mirror).
+    clips = tuple(clip(f"dataset-1_walk-turn-left_normal_{i:03d}") for i in range(9))
+    clips += (clip("mirror-dataset-1_walk-right_tired_001@0-40"),)
+    pool = SegmentPool(clips, ())
+
+    def side_step_share(balance):
+        generator = torch.Generator().manual_seed(1)
+        weighted = BalancedPool.of(pool, balance)
+        drawn = [item for _ in range(100) for item in sample_items(weighted, 10, 0.0, 40, 40, generator)]
+        return sum("walk-right" in item.caption for item in drawn) / len(drawn)
+
+    assert 0.05 < side_step_share(0.0) < 0.15
+    assert 0.4 < side_step_share(1.0) < 0.6
+    assert BalancedPool.of(pool, 0.0).clip_weights is None
+
+
 def test_text_embeddings_are_computed_once_and_read_back(tmp_path, monkeypatch):
     from amd_core.text.minilm import MiniLMTextEncoder
     from amd_core.training.text_cache import cached_text_embeddings
