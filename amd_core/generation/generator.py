@@ -29,6 +29,7 @@ from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
 from amd_core.duration import DurationEstimate
 from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split, smooth_rows
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
@@ -64,6 +65,8 @@ class Generator:
         seam: str = DEFAULT_SEAM,
         seam_frames: int = SEAM_FRAMES,
         smoothing: float = 0.0,
+        beat_guidance: bool = True,
+        beat_strength: float | None = None,
     ):
         if sampler not in SAMPLERS:
             raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)}")
@@ -96,6 +99,8 @@ class Generator:
         self.seam = check_seam(seam)
         self.seam_frames = seam_frames
         self.smoothing = float(smoothing)
+        self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
+        self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
 
     def familiarity(self, prompt: str):
@@ -125,6 +130,10 @@ class Generator:
         )
         generator.caption_index = getattr(checkpoint, "caption_index", None)
         return generator
+
+    def sampling_defaults(self) -> dict:
+        """This generator's steps, guidance and sampler: what a request that chooses none gets."""
+        return {"steps": self.steps, "guidance": self.guidance, "sampler": self.sampler}
 
     @property
     def past_frames(self) -> int:
@@ -205,12 +214,17 @@ class Generator:
         segment_index: int,
         inpaint: Inpaint | None = None,
         correction=None,
+        sampling: SamplingChoice = SamplingChoice(),
     ) -> Iterator[Progress | np.ndarray]:
-        """Progress per step, then the final features (F, 263) denormalised."""
+        """Progress per step, then the final features (F, 263) denormalised; `sampling` overrides
+        this generator's steps, guidance and sampler where it chooses them."""
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
+        steps = self.steps if sampling.steps is None else sampling.steps
+        guidance = self.guidance if sampling.guidance is None else sampling.guidance
+        sampler = self.sampler if sampling.sampler is None else sampling.sampler
         last = None
         for last in sample_progressive(
-            self.model, cond, cond.frames, self.steps, self.guidance, self.sampler, generator,
+            self.model, cond, cond.frames, steps, guidance, sampler, generator,
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
         ):
             if not bool(torch.isfinite(last.x0).all()):
@@ -240,11 +254,13 @@ class Generator:
         joined = previous is not None and self.past_frames > 0
         guidance = self._root_guidance(request, frames, previous, before)
         correction = guidance.correct if guidance is not None else None
+        correction = self._with_beat_guidance(request, frames, correction)
         if joined and self.seam == "prefix":
             stream = self._sample_with_prefix(request, frames, previous, index, correction)
         else:
             cond = self.condition(request.prompt, frames, previous, request.music)
-            stream = self.sample_features(cond, request.seed, index, correction=correction)
+            stream = self.sample_features(cond, request.seed, index, correction=correction,
+                                          sampling=request.sampling)
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
@@ -266,6 +282,21 @@ class Generator:
         if self.smoothing > 0:
             rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
         return rows
+
+    def _with_beat_guidance(self, request: SegmentRequest, frames: int, correction):
+        """`correction` followed by the beat guidance where the request's music has beats to follow."""
+        wanted = self.beat_guidance if request.beat_guidance is None else request.beat_guidance
+        if not wanted or request.music is None or not request.beats:
+            return correction
+        from amd_core.generation.beat_guidance import DEFAULT_STRENGTH, BeatGuidance
+
+        strength = DEFAULT_STRENGTH if self.beat_strength is None else self.beat_strength
+        beats = BeatGuidance(np.asarray(request.beats), self.normalizer, frames, strength)
+        if not beats.active:
+            return correction
+        if correction is None:
+            return beats.correct
+        return lambda x0: beats.correct(correction(x0))  # noqa: E731
 
     def _root_guidance(self, request: SegmentRequest, frames: int, previous: SegmentResult | None,
                        before: np.ndarray | None):
@@ -298,7 +329,8 @@ class Generator:
         if correction is not None:  # the guidance plans the segment, not its prefix
             plan = correction
             correction = lambda x0: torch.cat([x0[:, :rows], plan(x0[:, rows:])], dim=1)  # noqa: E731
-        for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction):
+        for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction,
+                                         sampling=request.sampling):
             if isinstance(item, Progress):
                 yield Progress(item.segment_index, item.step, item.total_steps, item.t, item.preview_features[rows:])
             else:

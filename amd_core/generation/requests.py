@@ -12,6 +12,7 @@ import numpy as np
 
 from amd_core.duration import DurationEstimate
 from amd_core.errors import InvalidInputError
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.motion_format import (  # noqa: F401 - importable from here as before
     MAX_FRAMES,
     MIN_FRAMES,
@@ -35,8 +36,13 @@ class SegmentRequest:
     frames: int | None = None
     seed: int = 0
     music: np.ndarray | None = field(default=None, compare=False, repr=False)
+    # the music's beat frames under the segment (from its first frame), for beat guidance
+    beats: tuple[int, ...] | None = None
+    beat_guidance: bool | None = None  # steer the motion's beats onto them; None: the generator's choice
     mark: Mark | None = None  # where the segment should end on the floor (amd_core.stage)
     path: tuple[tuple[float, float], ...] | None = None  # floor points the root should pass through
+    # steps, guidance and sampler chosen for it; what it leaves at None is the generator's own
+    sampling: SamplingChoice = SamplingChoice()
 
     def __post_init__(self) -> None:
         if self.music is not None:
@@ -52,10 +58,14 @@ class SegmentRequest:
                     f"the segment asks for {self.frames} frames but its music covers {len(music)}: "
                     "cut the music to the segment or leave frames unset")
             object.__setattr__(self, "music", music)
+            if self.beats is not None:
+                object.__setattr__(self, "beats", tuple(int(b) for b in self.beats if 0 <= int(b) < len(music)))
             object.__setattr__(self, "frames", check_frames(len(music)))
             prompt = self.prompt.strip() if isinstance(self.prompt, str) else self.prompt
             object.__setattr__(self, "prompt", check_prompt(prompt) if prompt else "")
         else:
+            if self.beats is not None:
+                raise InvalidInputError("a segment's beats are the beats of its music: give the music too")
             object.__setattr__(self, "prompt", check_prompt(self.prompt))
             object.__setattr__(self, "frames", check_frames(self.frames))
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
@@ -63,6 +73,8 @@ class SegmentRequest:
         object.__setattr__(self, "seed", int(self.seed))
         if self.mark is not None and not isinstance(self.mark, Mark):
             raise InvalidInputError(f"a segment's mark must be an amd_core.stage.Mark, got {self.mark!r}")
+        if not isinstance(self.sampling, SamplingChoice):
+            raise InvalidInputError(f"a segment's sampling must be a SamplingChoice, got {self.sampling!r}")
         if self.path is not None:
             points = np.asarray(self.path, dtype=np.float64)
             if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2 or not np.isfinite(points).all():

@@ -1,0 +1,91 @@
+"""The sampling settings a person chooses for a project or one segment: steps, guidance, sampler.
+
+    project = SamplingChoice(steps=20)                 # the rest: what the model's checkpoint says
+    segment = SamplingChoice(guidance=4.0)             # a per-segment override of one setting
+    segment.over(project)                              # SamplingChoice(steps=20, guidance=4.0)
+
+A setting left at None is inherited: a segment's from its project, a project's from the loaded
+checkpoint's stored diffusion settings (`Generator.from_checkpoint`). Torch-free, so the
+timeline document and project files can hold it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from amd_core.errors import InvalidInputError
+
+# The samplers of amd_core.diffusion.sampler.SAMPLERS, named for a person.
+SAMPLER_LABELS = {
+    "ddim": "DDIM",
+    "amd": "AMD (denoise and re-diffuse, the paper's)",
+}
+MAX_STEPS = 1000  # the diffusion schedule's timesteps: more steps than that do not exist
+MAX_GUIDANCE = 20.0  # far past any useful weight (the paper uses 2.5); beyond it motion explodes
+FIELDS = ("steps", "guidance", "sampler")
+
+
+def check_steps(steps) -> int:
+    if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS:
+        raise InvalidInputError(f"sampling steps must be a whole number in 1..{MAX_STEPS}, got {steps!r}")
+    return steps
+
+
+def check_guidance(guidance) -> float:
+    if isinstance(guidance, bool) or not isinstance(guidance, (int, float)) or not math.isfinite(guidance) \
+            or not 0.0 <= guidance <= MAX_GUIDANCE:
+        raise InvalidInputError(
+            f"the guidance weight must be a number in 0..{MAX_GUIDANCE:g} (the paper uses 2.5), got {guidance!r}")
+    return float(guidance)
+
+
+def check_sampler(sampler) -> str:
+    if sampler not in SAMPLER_LABELS:
+        raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLER_LABELS)}")
+    return sampler
+
+
+@dataclass(frozen=True)
+class SamplingChoice:
+    """Steps, guidance weight and sampler; None inherits (see the module docstring)."""
+
+    steps: int | None = None
+    guidance: float | None = None
+    sampler: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.steps is not None:
+            check_steps(self.steps)
+        if self.guidance is not None:
+            object.__setattr__(self, "guidance", check_guidance(self.guidance))
+        if self.sampler is not None:
+            check_sampler(self.sampler)
+
+    @property
+    def empty(self) -> bool:
+        """Nothing chosen: everything is inherited."""
+        return all(getattr(self, name) is None for name in FIELDS)
+
+    def over(self, base: "SamplingChoice") -> "SamplingChoice":
+        """These settings where chosen, `base`'s elsewhere."""
+        return SamplingChoice(**{name: getattr(base, name) if getattr(self, name) is None else getattr(self, name)
+                                 for name in FIELDS})
+
+    def replace(self, **changes) -> "SamplingChoice":
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> dict:
+        return {name: getattr(self, name) for name in FIELDS if getattr(self, name) is not None}
+
+    def describe(self) -> str:
+        """A short line for a badge or a tooltip: '20 steps · guidance 4 · DDIM' (chosen settings only)."""
+        parts = []
+        if self.steps is not None:
+            parts.append(f"{self.steps} steps")
+        if self.guidance is not None:
+            parts.append(f"guidance {self.guidance:g}")
+        if self.sampler is not None:
+            parts.append(SAMPLER_LABELS[self.sampler].split(" (")[0])
+        return " · ".join(parts)
