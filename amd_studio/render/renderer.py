@@ -1,6 +1,6 @@
 """The viewport's scene on any moderngl context: the skeleton, its shadow, the floor grid, the
-stage with its marks and paths, the root path, foot contacts, and the translucent preview
-skeleton shown while a segment denoises.
+stage with its marks and paths, the root path, foot contacts, onion-skin ghosts of the poses
+around the playhead, and the translucent preview skeleton shown while a segment denoises.
 
 Two-phase GL life (as aitviewer's renderables): the constructor makes every GL object on the
 given context; `set_motion` / `set_preview` only store checked numpy arrays, which `draw`
@@ -22,6 +22,7 @@ from .camera import OrbitCamera
 from .contact_rings import ContactRingsRenderable
 from .display_motion import DisplayMotion
 from .ground import GroundRenderable
+from .onion_skin import check_onion_settings, ghosts
 from .programs import ProgramLibrary
 from .root_path import RootPathRenderable
 from .shadow import ShadowCaster
@@ -55,6 +56,10 @@ class RenderOptions:
     contacts: bool = True
     preview: bool = True
     stage: bool = True  # the stage, its marks and paths, once a scene is set (set_stage_scene)
+    onion_skin: bool = False  # ghost poses every `onion_every` frames around the playhead
+    onion_every: int = 10
+    onion_before: int = 3
+    onion_after: int = 3
     floor_height: float = 0.0
     background: tuple[float, float, float] = (0.15, 0.16, 0.18)
 
@@ -78,6 +83,7 @@ class SkeletonRenderer:
         try:
             self._skeleton = self._add(SkeletonRenderable(ctx, self._programs, self.parents, names))
             self._preview_skeleton = self._add(SkeletonRenderable(ctx, self._programs, self.parents, names))
+            self._ghost_skeleton = self._add(SkeletonRenderable(ctx, self._programs, self.parents, names))
             self._shadow = self._add(
                 ShadowCaster(ctx, self._programs, self._skeleton.bone_count, LIGHT_DIRECTION)
             )
@@ -172,13 +178,16 @@ class SkeletonRenderer:
         width: int,
         height: int,
         target: moderngl.Framebuffer | None = None,
+        origin: tuple[int, int] = (0, 0),
     ) -> None:
         """Draw the scene at a fractional frame into `target` (default: the context's current
-        framebuffer; a Qt widget passes `ctx.detect_framebuffer()`)."""
+        framebuffer; a Qt widget passes `ctx.detect_framebuffer()`), in the width x height
+        rectangle whose lower-left corner is `origin` (a second, inset view draws there)."""
         self._check_alive()
         if int(width) <= 0 or int(height) <= 0:
             raise InvalidInputError(f"viewport must be at least 1x1 pixels, got {width}x{height}")
         width, height = int(width), int(height)
+        region = (int(origin[0]), int(origin[1]), width, height)
         target = target if target is not None else self.ctx.fbo
         options = self.options
         floor = float(options.floor_height)
@@ -201,10 +210,10 @@ class SkeletonRenderer:
             self._shadow.cast(*self._skeleton.bone_segments(), floor)
 
         target.use()
-        target.viewport = (0, 0, width, height)
+        target.viewport = region
         target.depth_mask = True  # a clear with depth writes off would leave old depths
         background = np.asarray(options.background, np.float32)
-        target.clear(*background, 1.0, depth=1.0)
+        target.clear(*background, 1.0, depth=1.0, viewport=region)
 
         ctx = self.ctx
         # The skeleton goes first: the floor's pixels behind it then fail the depth test
@@ -229,6 +238,8 @@ class SkeletonRenderer:
             self._rings.render(view_proj, floor, pose[self._feet], motion.contacts_at(frame))
         target.depth_mask = True
 
+        if motion is not None and options.onion_skin:
+            self._draw_ghosts(motion, frame, view_proj, eye, target)
         if self._preview is not None and options.preview:
             self._draw_preview(frame, view_proj, eye)
         ctx.enable_only(moderngl.NOTHING)
@@ -242,6 +253,28 @@ class SkeletonRenderer:
         self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         self.ctx.blend_func = OVER_KEEPING_ALPHA
         self._preview_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=PREVIEW_ALPHA, rim=0.8)
+
+    def _draw_ghosts(self, motion: DisplayMotion, frame: float, view_proj: np.ndarray, eye: np.ndarray,
+                     target: moderngl.Framebuffer) -> None:
+        """Translucent poses every N frames around the playhead, after the opaque scene so they
+        blend over it; they write no depth, so no ghost hides another."""
+        options = self.options
+        check_onion_settings(options.onion_every, options.onion_before, options.onion_after)
+        around = ghosts(frame, motion.frame_count, options.onion_every, options.onion_before, options.onion_after)
+        if not around:
+            return
+        self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        self.ctx.blend_func = OVER_KEEPING_ALPHA
+        target.depth_mask = False
+        joint_count, bone_count = len(self.parents), self._ghost_skeleton.bone_count
+        for ghost in around:
+            self._ghost_skeleton.set_pose(
+                motion.pose_at(ghost.frame),
+                np.broadcast_to(ghost.colour, (joint_count, 3)),
+                np.broadcast_to(ghost.colour, (bone_count, 3)),
+            )
+            self._ghost_skeleton.render(view_proj, eye, LIGHT_DIRECTION, alpha=ghost.alpha, rim=0.5)
+        target.depth_mask = True
 
     def _joint_colours(self, contacts: np.ndarray) -> np.ndarray:
         colours = np.tile(JOINT_COLOUR, (len(self.parents), 1))
