@@ -22,6 +22,8 @@ import numpy as np
 
 from amd_core.atomic_files import write_text_atomically
 from amd_core.errors import FileFormatError, InvalidInputError
+from amd_core.generation.sampling_choice import FIELDS as SAMPLING_FIELDS
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.stage import Mark, Stage, StageReport
 from amd_core.timeline import (
     FEATURE_DIM,
@@ -38,7 +40,9 @@ FORMAT_NAME = "amdproj"
 # 2: stages, marks and floor paths (segments' "mark" and "path", takes' "stage", settings'
 # "stage"). Version 1 files read as ever (no stage data); a version 1 studio refuses version 2
 # files instead of dropping their marks unseen.
-FORMAT_VERSION = 2
+# 3: sampling steps, guidance and sampler chosen for the project (settings' "sampling") and per
+# segment (segments' "sampling"). Versions 1 and 2 read as ever (the model's own sampling).
+FORMAT_VERSION = 3
 SUFFIX = ".amdproj"
 # Queued/generating describe a running job, which a saved file cannot resume.
 _TRANSIENT = (SegmentState.QUEUED, SegmentState.GENERATING)
@@ -80,6 +84,7 @@ def segment_to_json(segment: Segment) -> dict[str, Any]:
         "follow_music": segment.follow_music,
         "mark": None if segment.mark is None else segment.mark.to_json(),
         "path": [list(point) for point in segment.path],
+        "sampling": segment.sampling.to_json(),
         "takes": [_take_to_json(take) for take in segment.takes],
     }
 
@@ -102,7 +107,7 @@ def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) ->
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
         "settings": {"fps": settings.fps, "audio": settings.audio, "foot_lock": settings.foot_lock,
-                     "stage": settings.stage.to_json()},
+                     "stage": settings.stage.to_json(), "sampling": settings.sampling.to_json()},
         "checkpoint": {"name": settings.model, "hash": settings.model_hash},
         "segments": [segment_to_json(segment) for segment in timeline.segments],
     }
@@ -242,6 +247,7 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str, number: int) -> tu
             follow_music=get(raw, "follow_music", bool, where, default=False),
             mark=_mark(reader, get(raw, "mark", (dict, type(None)), where, default=None), f"{where}.mark"),
             path=_path(reader, get(raw, "path", list, where, default=[]), f"{where}.path"),
+            sampling=_sampling(reader, get(raw, "sampling", dict, where, default={}), f"{where}.sampling"),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None
@@ -290,6 +296,20 @@ def _stage_report(reader: _Reader, raw: dict | None, where: str) -> StageReport 
     )
 
 
+def _sampling(reader: _Reader, raw: dict, where: str) -> SamplingChoice:
+    unknown = sorted(set(raw) - set(SAMPLING_FIELDS))
+    if unknown:
+        raise reader.fail(f"{where} has unknown field(s) {unknown}; known are {list(SAMPLING_FIELDS)}")
+    try:
+        return SamplingChoice(
+            steps=reader.get(raw, "steps", (int, type(None)), where, default=None),
+            guidance=reader.get(raw, "guidance", (int, float, type(None)), where, default=None),
+            sampler=reader.get(raw, "sampler", (str, type(None)), where, default=None),
+        )
+    except InvalidInputError as error:
+        raise reader.fail(f"{where}: {error}") from None
+
+
 def _stage(reader: _Reader, raw: dict | None) -> Stage:
     if raw is None:
         return Stage()
@@ -327,6 +347,8 @@ def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None
         audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
         foot_lock=reader.get(settings_raw, "foot_lock", bool, "settings", default=True),
         stage=_stage(reader, reader.get(settings_raw, "stage", (dict, type(None)), "settings", default=None)),
+        sampling=_sampling(reader, reader.get(settings_raw, "sampling", dict, "settings", default={}),
+                           "settings.sampling"),
     )
     segments: list[Segment] = []
     changed: list[int] = []

@@ -26,6 +26,7 @@ from amd_core.motion_format import (  # noqa: F401 - FPS and the frame range are
     check_frames,
     check_prompt,
 )
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.stage import Mark, Stage, StageReport, clean_path
 
 # Shown (and used for layout) while a segment on "auto" has no prediction yet: 6 seconds.
@@ -133,6 +134,8 @@ class Segment:
     mark: Mark | None = None
     # Floor points (x, z) the root should pass through, in order; () for none.
     path: tuple[tuple[float, float], ...] = ()
+    # Steps, guidance or sampler of this segment's own, over the project's (empty: the project's).
+    sampling: SamplingChoice = SamplingChoice()
 
     def __post_init__(self) -> None:
         if self.frames is not None:
@@ -183,6 +186,8 @@ class Settings:
     foot_lock: bool = True
     # The stage the piece is blocked on (size, place); marks and paths are drawn on it.
     stage: Stage = Stage()
+    # The project's steps, guidance and sampler; what it leaves at None is the model's own.
+    sampling: SamplingChoice = SamplingChoice()
 
 
 @dataclass(frozen=True)
@@ -422,6 +427,37 @@ class Timeline:
         segment = self[index]
         if path != segment.path:
             self._edit_inputs(index, segment.replace(path=path))
+
+    def set_sampling(self, choice: SamplingChoice) -> None:
+        """The project's sampling choice. Segments whose effective settings change (those that
+        do not override them) go stale: their motion was made another way."""
+        if not isinstance(choice, SamplingChoice):
+            raise InvalidInputError(f"the project's sampling must be a SamplingChoice, got {choice!r}")
+        old = self._settings.sampling
+        if choice == old:
+            return
+        self._settings = dataclasses.replace(self._settings, sampling=choice)
+        segments = list(self._segments)
+        affected = [i for i, s in enumerate(segments) if s.sampling.over(old) != s.sampling.over(choice)]
+        for i in affected:
+            segments[i] = _invalidated(segments[i])
+        if affected:  # what follows them still continues the motion they have now
+            self._set_segments(tuple(segments), affected[0])
+        self.settings_changed.emit()
+        self.changed.emit()
+
+    def set_segment_sampling(self, index: int, choice: SamplingChoice) -> None:
+        """Segment `index`'s own steps, guidance or sampler (an empty choice: the project's)."""
+        if not isinstance(choice, SamplingChoice):
+            raise InvalidInputError(f"a segment's sampling must be a SamplingChoice, got {choice!r}")
+        segment = self[index]
+        if choice != segment.sampling:
+            changed = choice.over(self._settings.sampling) != segment.sampling.over(self._settings.sampling)
+            updated = segment.replace(sampling=choice)
+            if changed:
+                self._edit_inputs(index, updated)
+            else:  # the same settings, now its own: nothing to regenerate
+                self._replace(index, updated)
 
     def set_stage(self, stage: Stage) -> None:
         """The stage's size and place (drawn, and checked against the motion; nothing goes stale)."""

@@ -117,7 +117,7 @@ def test_stage_marks_paths_and_reports_survive_a_save(tmp_path: Path):
     timeline = blocked_timeline()
     path = save_project(tmp_path / "blocked.amdproj", timeline)
     document = json.loads(path.read_text())
-    assert document["version"] == FORMAT_VERSION == 2
+    assert document["version"] == FORMAT_VERSION >= 2
     assert document["settings"]["stage"] == {"width": 10.0, "depth": 7.0, "x": 0.5, "z": 1.0, "front": "+z"}
     assert document["segments"][0]["mark"] == {"x": 1.5, "z": 2.0, "facing": math.radians(90)}
     assert document["segments"][1]["path"] == [[1.5, 2.0], [0.2, 1.5], [-1.0, 0.5]]
