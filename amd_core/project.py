@@ -95,7 +95,10 @@ def _take_to_json(take: Take) -> dict[str, Any]:
         "prompt": take.prompt,
         "created": take.created,
         "features": encode_features(take.features),
+        "id": take.id,
     }
+    if take.past is not None:
+        result["past"] = list(take.past)
     if take.stage is not None:
         result["stage"] = take.stage.to_json()
     return result
@@ -209,8 +212,14 @@ def _segment_from_json(reader: _Reader, raw: Any, where: str, number: int) -> tu
                 f"segment {number + 1}, take {take_number + 1} held NaN or infinite numbers and was left out")
             continue
         stage = _stage_report(reader, get(raw_take, "stage", dict, take_where, default=None), f"{take_where}.stage")
+        identity = get(raw_take, "id", (str, type(None)), take_where, default=None)
+        past = get(raw_take, "past", (list, type(None)), take_where, default=None)
+        if past is not None and not all(isinstance(take_id, str) for take_id in past):
+            raise reader.fail(f"{take_where}.past should be a list of take ids (text)")
         kept[take_number] = len(takes)
-        takes.append(Take(features=features, seed=seed, prompt=prompt, created=created, stage=stage))
+        takes.append(Take(features=features, seed=seed, prompt=prompt, created=created, stage=stage,
+                          past=None if past is None else tuple(past),
+                          **({"id": identity} if identity else {})))
     status_raw = get(raw, "status", dict, where, default={"state": "empty"})
     state_name = get(status_raw, "state", str, f"{where}.status")
     try:

@@ -69,8 +69,15 @@ class Take:
     created: float = field(default_factory=time.time)
     # How close the take came to the segment's mark or path when it was made (None: it had none).
     stage: StageReport | None = None
+    # Who this take is, so the segments made after it can name the motion they continued.
+    id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
+    # The ids of the active takes of the segments before it when it was made ("" for one that
+    # had no motion), in order; None when that was not recorded (older projects, imported clips).
+    past: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.past is not None:
+            object.__setattr__(self, "past", tuple(str(take_id) for take_id in self.past))
         # Always a private copy: freezing the caller's array would change it under their feet.
         features = np.array(self.features, dtype=np.float32, copy=True, order="C")
         if features.ndim != 2 or features.shape[1] != FEATURE_DIM or features.shape[0] < 1:
@@ -198,15 +205,57 @@ class TimelineState:
     settings: Settings
 
 
+# The reason of a segment that is stale only because the motion before it is not the one its
+# take continued: it is done again once that motion is back (another stale segment is not).
+STALE_PAST = "the motion before it is not the one it was made on"
+
+
 def _invalidated(segment: Segment) -> Segment:
     """A segment whose inputs changed: its motion (if any) no longer matches them."""
-    if segment.status.state in (SegmentState.DONE, SegmentState.FAILED) and segment.has_motion:
+    if segment.status.state in (SegmentState.DONE, SegmentState.FAILED, SegmentState.STALE) and segment.has_motion:
         return segment.replace(status=Status(SegmentState.STALE))
     return segment
 
 
+def past_of(segments: Sequence[Segment], position: int) -> tuple[str, ...]:
+    """The ids of the active takes before `position` ("" where a segment has no motion): what a
+    take made for that position now would record as its `Take.past`."""
+    return tuple(s.take.id if s.take is not None else "" for s in segments[:position])
+
+
+def on_its_past(segments: Sequence[Segment], position: int) -> bool | None:
+    """Whether the active take at `position` continues the motions now before it; None when the
+    take did not record its past. A locked segment before it is never regenerated, so the
+    comparison starts there: what lies before a locked segment is not this segment's past."""
+    take = segments[position].take
+    if take is None or take.past is None:
+        return None
+    current = past_of(segments, position)
+    start = next((q for q in range(position - 1, -1, -1) if segments[q].locked), 0)
+    tail = current[start:]
+    recorded = take.past if start == 0 else take.past[max(len(take.past) - len(tail), 0):]
+    return recorded == tail
+
+
+def _judged_on_its_past(segments: Sequence[Segment], position: int) -> Segment:
+    """Segment `position` after the motion before it changed: stale when its take was made on
+    another past, done again when it is back on the one it was made on."""
+    segment = segments[position]
+    verdict = on_its_past(segments, position)
+    state = segment.status.state
+    if verdict is True:
+        if state is SegmentState.STALE and segment.status.reason == STALE_PAST:
+            return segment.replace(status=Status(SegmentState.DONE))
+        return segment
+    if state in (SegmentState.DONE, SegmentState.FAILED) and segment.has_motion:
+        return segment.replace(status=Status(SegmentState.STALE, reason=STALE_PAST))
+    return segment
+
+
 def mark_stale_after(segments: Sequence[Segment], index: int) -> tuple[Segment, ...]:
-    """Mark the segments conditioned (directly or through each other) on segment `index` stale.
+    """Judge the segments conditioned (directly or through each other) on segment `index` again:
+    stale when their take was made on another past (or did not record it), done again when
+    their past is back.
 
     AMD conditions a segment on its predecessor only, so the chain stops at the first locked
     segment: it is never regenerated, hence what follows it keeps its condition.
@@ -215,7 +264,7 @@ def mark_stale_after(segments: Sequence[Segment], index: int) -> tuple[Segment, 
     for position in range(index + 1, len(result)):
         if result[position].locked:
             break
-        result[position] = _invalidated(result[position])
+        result[position] = _judged_on_its_past(result, position)
     return tuple(result)
 
 
@@ -502,6 +551,9 @@ class Timeline:
     def _edit_motion(self, index: int, updated: Segment) -> None:
         segments = list(self._segments)
         segments[index] = updated
+        if on_its_past(segments, index) is not None and not updated.locked:
+            # its own take may have been made on another past than the one before it now
+            segments[index] = _judged_on_its_past(segments, index)
         self._set_segments(mark_stale_after(segments, index), index)
 
     def _replace(self, index: int, updated: Segment) -> None:

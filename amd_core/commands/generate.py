@@ -131,15 +131,16 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         music = getattr(args, "music", None)
         marks = [None] * len(results) if music is not None else parse_marks(getattr(args, "to", None), len(results))
         # A music-only segment has no prompt; the studio's segments need one to show and edit.
-        segments = [
-            Segment(prompt=r.prompt or MUSIC_ONLY_PROMPT, frames=frames, seed=r.seed,
-                    predicted_frames=r.duration.frames if r.duration is not None else None,
-                    status=Status(SegmentState.DONE),
-                    takes=(Take(r.features, r.seed, r.prompt or MUSIC_ONLY_PROMPT,
-                                stage=StageReport.from_dict(r.extra.get("stage"))),),
-                    active_take=0, follow_music=music is not None, mark=mark)
-            for r, frames, mark in zip(results, parse_frames(args.frames, len(results)), marks)
-        ]
+        segments = []
+        for r, frames, mark in zip(results, parse_frames(args.frames, len(results)), marks):
+            # each take names the takes it continued, so the studio knows when its past is back
+            take = Take(r.features, r.seed, r.prompt or MUSIC_ONLY_PROMPT,
+                        stage=StageReport.from_dict(r.extra.get("stage")),
+                        past=tuple(s.takes[0].id for s in segments))
+            segments.append(Segment(prompt=r.prompt or MUSIC_ONLY_PROMPT, frames=frames, seed=r.seed,
+                                    predicted_frames=r.duration.frames if r.duration is not None else None,
+                                    status=Status(SegmentState.DONE), takes=(take,),
+                                    active_take=0, follow_music=music is not None, mark=mark))
         settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
                             audio=str(Path(music).resolve()) if music is not None and not args.start else None,
                             foot_lock=foot_lock)

@@ -19,7 +19,7 @@ from amd_core.duration.model import CLASS_FRAMES
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.generation.requests import SegmentRequest, SegmentResult
 from amd_core.stage import StageReport
-from amd_core.timeline import SegmentState, Status, Take
+from amd_core.timeline import STALE_PAST, SegmentState, Status, Take
 from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, segment_path
 from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
@@ -53,12 +53,10 @@ class GenerationController(QObject):
         self._cancelling = False
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
-        # For each segment the job generates: the segment before it and the take of that
-        # segment it is conditioned on (None: a take this job makes first), or None at the start.
-        self._past: dict[str, tuple[str, Take | None] | None] = {}
         self._made: dict[str, Take] = {}
         # what each segment of the job was asked for (its mark and path may change meanwhile)
         self._requests: dict[str, SegmentRequest] = {}
+        self._takes_at_start: list[tuple[str, str]] = []  # (segment id, active take id or "")
         self._any_finished = False
         # Gives the timeline's analysed song (or None) for segments that follow the music.
         self.song_source: Callable[[], Any] | None = None
@@ -154,15 +152,11 @@ class GenerationController(QObject):
         self._planned = [step.segment_id for step in plan.generated]
         self._status_before = {s.id: s.status for s in timeline.segments if s.id in self._planned}
         self._any_finished = False
-        self._past, self._made = {}, {}
+        self._made = {}
         self._requests = {step.segment_id: step.request for step in plan.generated}
-        before: tuple[str, Take | None] | None = None
-        for step in plan.steps:
-            if step.generates:
-                self._past[step.segment_id] = before
-                before = (step.segment_id, None)
-            else:
-                before = (step.segment_id, timeline[step.index].take)
+        # every segment's active take id when the job starts, in order: the past of each take
+        # it makes is these, with the takes it made itself in place of the ones they replace
+        self._takes_at_start = [(s.id, s.take.id if s.take is not None else "") for s in timeline.segments]
         for segment_id in self._planned:
             timeline.set_status(timeline.index_of(segment_id), Status(SegmentState.QUEUED))
         worker = GenerationWorker(self.holder, plan)
@@ -237,7 +231,6 @@ class GenerationController(QObject):
             classes = getattr(estimate, "class_frames", CLASS_FRAMES)
             distribution = list(zip(np.asarray(classes).tolist(), np.asarray(estimate.probabilities).tolist()))
             timeline.set_prediction(index, estimate.frames, distribution)
-        on_its_past = self._generated_on_its_past(index, segment_id)
         requested = timeline[index].frames
         inputs_kept = timeline[index].prompt == result.prompt and requested in (None, result.frames)
         asked = self._requests.get(segment_id)
@@ -246,7 +239,8 @@ class GenerationController(QObject):
                                                                        segment_path(timeline[index]))
         try:
             take = Take(features=result.features, seed=result.seed, prompt=result.prompt,
-                        stage=StageReport.from_dict(result.extra.get("stage")))
+                        stage=StageReport.from_dict(result.extra.get("stage")),
+                        past=self._past_made_on(segment_id))
         except InvalidInputError as error:  # NaN: never kept, never shown, never saved
             self._on_failed(segment_id, str(error))
             return
@@ -254,22 +248,23 @@ class GenerationController(QObject):
         verb = "Regenerate" if regenerated else "Generate"
         self.editor.add_take(index, take, f"{verb} segment {index + 1}")
         self._made[segment_id] = take
-        if not (on_its_past and inputs_kept):
-            # edited while it was being generated, or the motion before it is no longer the
-            # one it continues: it is not what the timeline now asks for
+        if not inputs_kept:
+            # edited while it was being generated: it is not what the timeline now asks for
+            # (a motion before it that is no longer the one it continued is judged by the
+            # timeline from the take's recorded past)
             timeline.set_status(index, Status(SegmentState.STALE))
         self._planned = [s for s in self._planned if s != segment_id]
         self._any_finished = True
 
-    def _generated_on_its_past(self, index: int, segment_id: str) -> bool:
-        """Whether the segment before `index` is still the motion this segment was made on."""
-        past = self._past.get(segment_id)
-        if index == 0 or past is None:
-            return index == 0 and past is None
-        before_id, take = past
-        before = self.editor.timeline[index - 1]
-        expected = take if take is not None else self._made.get(before_id)
-        return before.id == before_id and expected is not None and before.take is expected
+    def _past_made_on(self, segment_id: str) -> tuple[str, ...]:
+        """The take ids of the motions before `segment_id` that the model continued (`Take.past`)."""
+        past = []
+        for other_id, take_id in self._takes_at_start:
+            if other_id == segment_id:
+                break
+            made = self._made.get(other_id)
+            past.append(made.id if made is not None else take_id)
+        return tuple(past)
 
     def _on_failed(self, segment_id: str, reason: str) -> None:
         index = self._index(segment_id)
@@ -296,12 +291,13 @@ class GenerationController(QObject):
                 continue
             status = self._status_before.get(segment_id, Status())
             if self._any_finished and timeline[index].has_motion:
-                status = Status(SegmentState.STALE)  # a segment before it got a new motion
+                # a segment before it got a new motion (done again if the old one comes back)
+                status = Status(SegmentState.STALE, reason=STALE_PAST)
             elif not timeline[index].has_motion:
                 status = Status(SegmentState.EMPTY)
             timeline.set_status(index, status)
         self._planned, self._status_before = [], {}
-        self._past, self._made, self._requests = {}, {}, {}
+        self._made, self._requests, self._takes_at_start = {}, {}, []
         self.preview.emit(None, 0)
         self.message.emit("Generation cancelled" if cancelled else "Generation finished")
         self.busy_changed.emit(False)
