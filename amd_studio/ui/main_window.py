@@ -39,6 +39,7 @@ from amd_studio.ui.stall_meter import StallMeter
 from amd_studio.ui.timeline_view import TimelineView
 from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.viewport import Viewport
+from amd_studio.ui.viewport_controls import ViewportControls
 from amd_studio.ui.worker import GeneratorHolder, LoadedModel, WorkerThread
 
 
@@ -91,6 +92,7 @@ class MainWindow(QMainWindow):
         self.music = MusicControls(self)
         self.generation.song_source = lambda: self.music.song
         self.blocking = StageControls(self)  # the stage, marks and paths
+        self.viewing = ViewportControls(self)  # views, second camera, onion skin, counter, turntable
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()
         if self.model_note:

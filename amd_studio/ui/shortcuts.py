@@ -57,6 +57,15 @@ SHORTCUTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "show_contacts": ("Show foot contacts", ()),
     "show_preview": ("Show live preview while generating", ()),
     "foot_lock": ("Lock feet on contact (view and exports)", ()),
+    # the digits alone belong to playback ("1": normal speed), so the views take Ctrl
+    "view_front": ("Front view", ("Ctrl+1",)),
+    "view_side": ("Side view", ("Ctrl+2",)),
+    "view_top": ("Top view", ("Ctrl+3",)),
+    "view_free": ("Free orbit camera", ("Ctrl+0",)),
+    "onion_skin": ("&Onion skin", ("O",)),
+    "onion_settings": ("Onion skin settings…", ()),
+    "frame_counter": ("Frame counter", ()),
+    "record_turntable": ("Record &turntable (MP4, GIF)…", ()),
     # Help
     "shortcuts": ("&Keyboard shortcuts", ("F1",)),
 }

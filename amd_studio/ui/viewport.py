@@ -1,8 +1,11 @@
 """The 3D viewport: a QOpenGLWidget hosting the Qt-free `SkeletonRenderer`.
 
 Left drag orbits, middle drag (or Shift+left) pans, the wheel zooms. With "follow" on, the
-camera target chases the character's root smoothly (frame-rate independent). The renderer
-lives on Qt's GL context, wrapped by moderngl, and is released before that context goes.
+camera target chases the character's root smoothly (frame-rate independent). `set_view` turns
+the camera to a front, side or top view that frames the character (orbiting makes it free
+again); `set_second_view` adds a small inset with another of them, following the character.
+A frame counter is drawn over the picture. The renderer lives on Qt's GL context, wrapped by
+moderngl, and is released before that context goes.
 """
 
 from __future__ import annotations
@@ -17,13 +20,19 @@ from PySide6.QtOpenGLWidgets import QOpenGLWidget
 from PySide6.QtWidgets import QWidget
 
 from amd_studio.render.camera import OrbitCamera
+from amd_studio.render.camera_presets import aim_preset, preset, preset_camera
+from amd_studio.render.renderer import RenderOptions
 from amd_studio.ui.motion import TimelineMotion
 from amd_studio.ui.palette import palette_array
+from amd_studio.ui.viewport_overlay import frame_counter_text, overlay_label
 
 ORBIT_RADIANS_PER_PIXEL = 0.008
 # A move of the playhead by more than this many frames at once is a jump (Home, End, a segment
 # jump, a click on the ruler): a followed character is then framed at once, not chased.
 JUMP_FRAMES = 10
+INSET_FRACTION = 0.34  # the second view's width and height, as a fraction of the main view's
+INSET_MARGIN = 10  # pixels between the inset and the view's edges
+INSET_BORDER = (0.55, 0.58, 0.62)
 
 
 def gl_format() -> QSurfaceFormat:
@@ -41,6 +50,7 @@ def gl_format() -> QSurfaceFormat:
 
 class Viewport(QOpenGLWidget):
     gl_failed = Signal(str)
+    view_changed = Signal(object)  # the preset's name ("front", "side", "top") or None: free
 
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
@@ -54,6 +64,14 @@ class Viewport(QOpenGLWidget):
         self._jumped = False
         self.ctx = None
         self.renderer = None
+        self.options = RenderOptions()  # the View menu's toggles; the renderer draws with them
+        self.view_name: str | None = None  # the preset the camera shows, None: orbiting freely
+        self._free_camera: tuple | None = None  # the orbit view to go back to from a preset
+        self.second_view: str | None = None  # the inset's preset, None: no inset
+        self.overlay = overlay_label(self, "frameCounter")
+        self.overlay.move(INSET_MARGIN, INSET_MARGIN)
+        self.inset_label = overlay_label(self, "secondViewName")
+        self.inset_label.hide()
         self.gl_error: str | None = None
         self.draw_seconds = 0.0  # time of the last paintGL, for the status bar
         self._motion: TimelineMotion | None = None
@@ -70,6 +88,7 @@ class Viewport(QOpenGLWidget):
     # ----- data from the window
     def set_motion(self, motion: TimelineMotion) -> None:
         self._motion, self._motion_dirty = motion, True
+        self._show_counter()
         self.update()
 
     def set_preview(self, joints: np.ndarray | None, start_frame: int = 0) -> None:
@@ -82,10 +101,15 @@ class Viewport(QOpenGLWidget):
             self._stage_scene = scene
             self.update()
 
+    @property
+    def stage_scene(self):
+        return self._stage_scene
+
     def set_frame(self, frame: float) -> None:
         if abs(float(frame) - self.frame) > JUMP_FRAMES:
             self._jumped = True
         self.frame = float(frame)
+        self._show_counter()
         self.update()
 
     def set_follow(self, follow: bool) -> None:
@@ -93,11 +117,83 @@ class Viewport(QOpenGLWidget):
         self.update()
 
     def reset_view(self) -> None:
+        self._set_view_name(None)
+        self._free_camera = None
         self.camera.reset()
         if self._motion is not None and self._motion.frames:
             pose = self._motion.pose_at(self.frame)
             self.camera.target[[0, 2]] = pose[0, [0, 2]]
         self.update()
+
+    # ----- views
+    def set_view(self, name: str | None) -> None:
+        """Turn to the named preset, framing the character at the playhead (and at its root
+        when following); None goes back to the orbit view the user had before the presets."""
+        if name is None:
+            if self._free_camera is not None:
+                target, self.camera.yaw, self.camera.pitch, self.camera.distance = self._free_camera
+                self.camera.target = target.copy()
+                self._free_camera = None
+            self._set_view_name(None)
+            self.update()
+            return
+        preset(name)  # an unknown name is refused before anything moves
+        if self.view_name is None:
+            camera = self.camera
+            self._free_camera = (camera.target.copy(), camera.yaw, camera.pitch, camera.distance)
+        pose = self._pose_at_playhead()
+        aim_preset(self.camera, name, pose, self._aspect(), pose[0, [0, 2]] if self.follow else None)
+        self._set_view_name(name)
+        self.update()
+
+    def set_second_view(self, name: str | None) -> None:
+        """Show another preset in an inset at the bottom right (None: no inset)."""
+        if name is not None:
+            self.inset_label.setText(preset(name).title)
+        self.second_view = name
+        self.inset_label.setVisible(name is not None)
+        self._place_inset_label()
+        self.update()
+
+    def set_overlay_visible(self, visible: bool) -> None:
+        self.overlay.setVisible(bool(visible))
+
+    def _set_view_name(self, name: str | None) -> None:
+        if name != self.view_name:
+            self.view_name = name
+            self.view_changed.emit(name)
+
+    def _pose_at_playhead(self) -> np.ndarray:
+        from amd_studio.ui.motion import rest_pose
+
+        if self._motion is not None and self._motion.frames:
+            return self._motion.pose_at(self.frame)
+        return rest_pose()
+
+    def _aspect(self) -> float:
+        return max(self.width(), 1) / max(self.height(), 1)
+
+    def inset_rect(self) -> tuple[int, int, int, int]:
+        """The inset's (x, y, width, height) in device pixels, y from the bottom (GL's way)."""
+        ratio = self.devicePixelRatioF()
+        width, height = max(int(self.width() * ratio), 1), max(int(self.height() * ratio), 1)
+        margin = int(INSET_MARGIN * ratio)
+        inset_w, inset_h = max(int(width * INSET_FRACTION), 16), max(int(height * INSET_FRACTION), 16)
+        return width - inset_w - margin, margin, inset_w, inset_h
+
+    def _place_inset_label(self) -> None:
+        x, y, w, h = self.inset_rect()
+        ratio = self.devicePixelRatioF()
+        self.inset_label.adjustSize()
+        self.inset_label.move(int(x / ratio) + 4, self.height() - int((y + h) / ratio) + 4)
+
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        self._place_inset_label()
+
+    def _show_counter(self) -> None:
+        self.overlay.setText(frame_counter_text(self.frame, self._motion))
+        self.overlay.adjustSize()
 
     # ----- GL life
     def initializeGL(self) -> None:
@@ -107,7 +203,7 @@ class Viewport(QOpenGLWidget):
 
         try:
             self.ctx = moderngl.create_context()
-            self.renderer = SkeletonRenderer(self.ctx)
+            self.renderer = SkeletonRenderer(self.ctx, options=self.options)
         except Exception as error:  # noqa: BLE001 - no usable GL: the rest of the studio still works
             self.gl_error = f"The 3D view is unavailable: {error}"
             self.renderer = None
@@ -160,7 +256,17 @@ class Viewport(QOpenGLWidget):
         width, height = max(int(self.width() * ratio), 1), max(int(self.height() * ratio), 1)
         target = self.ctx.detect_framebuffer(self.defaultFramebufferObject())
         renderer.draw(self.frame, self.camera, width, height, target)
+        if self.second_view is not None:
+            self._draw_inset(target)
         self.draw_seconds = time.perf_counter() - now
+
+    def _draw_inset(self, target) -> None:
+        """The second view in its corner, framed on the character and following its root."""
+        x, y, w, h = self.inset_rect()
+        target.clear(*INSET_BORDER, 1.0, viewport=(x - 2, y - 2, w + 4, h + 4))
+        pose = self._pose_at_playhead()
+        camera = preset_camera(self.second_view, pose, w / h, pose[0, [0, 2]])
+        self.renderer.draw(self.frame, camera, w, h, target, origin=(x, y))
 
     # ----- mouse
     def mousePressEvent(self, event: QMouseEvent) -> None:
@@ -181,6 +287,8 @@ class Viewport(QOpenGLWidget):
             self.follow_off_for_pan()
             self.camera.pan(delta.x(), delta.y(), max(self.height(), 1))
         elif self._drag_button == Qt.MouseButton.LeftButton:
+            self._set_view_name(None)  # orbiting away from a preset: the camera is free again
+            self._free_camera = None
             self.camera.orbit(-delta.x() * ORBIT_RADIANS_PER_PIXEL, delta.y() * ORBIT_RADIANS_PER_PIXEL)
         self.update()
 
