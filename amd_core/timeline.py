@@ -389,6 +389,36 @@ class Timeline:
         segments.insert(destination, segments.pop(source))
         self._set_structure(mark_stale_after(segments, min(source, destination) - 1))
 
+    def delete_range(self, first: int, last: int) -> tuple[Segment, ...]:
+        """Remove segments first..last (inclusive) in one edit; the one after them goes stale."""
+        self._check_range(first, last)
+        removed = self._segments[first : last + 1]
+        segments = list(self._segments[:first] + self._segments[last + 1 :])
+        self._set_structure(mark_stale_after(segments, first - 1))
+        return removed
+
+    def move_range(self, first: int, last: int, destination: int) -> None:
+        """Move segments first..last together so the first of them ends up at `destination`."""
+        self._check_range(first, last)
+        count = last - first + 1
+        if not 0 <= destination <= len(self._segments) - count:
+            raise InvalidInputError(
+                f"cannot move {count} segments to position {destination + 1}: "
+                f"the timeline has {len(self._segments)} segments"
+            )
+        if destination == first:
+            return
+        block = list(self._segments[first : last + 1])
+        rest = list(self._segments[:first] + self._segments[last + 1 :])
+        segments = rest[:destination] + block + rest[destination:]
+        self._set_structure(mark_stale_after(segments, min(first, destination) - 1))
+
+    def _check_range(self, first: int, last: int) -> None:
+        self._check_index(first)
+        self._check_index(last)
+        if last < first:
+            raise InvalidInputError(f"a range of segments runs forward: got {first + 1} to {last + 1}")
+
     # ----- edits of one segment
     def set_prompt(self, index: int, prompt: str) -> None:
         prompt = check_prompt(prompt)

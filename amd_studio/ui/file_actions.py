@@ -48,7 +48,8 @@ EXPORT_FORMATS = (  # (label, suffix, file dialog filter)
 class ExportOptions(QDialog):
     """Format, rig, frame rate, units, foot lock and range of an export."""
 
-    def __init__(self, parent=None, selected: bool = False, suffix: str = ".bvh", foot_lock: bool = True):
+    def __init__(self, parent=None, selected: bool = False, suffix: str = ".bvh", foot_lock: bool = True,
+                 selection_text: str = "segment"):
         super().__init__(parent)
         self.setWindowTitle("Export motion")
         self.format = QComboBox()
@@ -73,7 +74,7 @@ class ExportOptions(QDialog):
         self.foot_lock.setChecked(foot_lock)  # the project's setting: the motion the viewport shows
         self.range = QComboBox()
         self.range.addItem("Whole timeline", False)
-        self.range.addItem("Selected segment", True)
+        self.range.addItem(f"Selected {selection_text}", True)  # "segment 2", "segments 3-7"
         self.range.setCurrentIndex(1 if selected else 0)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
         buttons.accepted.connect(self.accept)
@@ -278,7 +279,7 @@ class FileActions:
 
     # ----- export
     def _motion_frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Joints and features of the whole timeline or the selected segment."""
+        """Joints and features of the whole timeline or the selected segments."""
         frames, features = self._frames(selected)
         return self.window.motion.joints[frames], features
 
@@ -291,17 +292,17 @@ class FileActions:
         return motion.rigid.select(frames)
 
     def _frames(self, selected: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Frame indices and features of the whole timeline or the selected segment."""
+        """Frame indices and features of the whole timeline or the selected segments."""
         timeline = self.window.editor.timeline
         self.window.refresh_motion()  # edits of this event-loop turn may not be decoded yet
         motion = self.window.motion
         if not len(timeline):
             raise InvalidInputError("the timeline is empty: add and generate a segment first")
         if selected:
-            index = self.window.selection.index
-            if index is None:
-                raise InvalidInputError("select a segment to export: click its block on the timeline")
-            indices = [index]
+            indices = self.window.selection.indices  # one segment, or a Shift+click range
+            if not indices:
+                raise InvalidInputError("select a segment to export: click its block on the timeline "
+                                        "(Shift+click another to export a range)")
         else:
             indices = list(range(len(timeline)))
         missing = [i + 1 for i in indices if timeline[i].take is None]
@@ -320,7 +321,9 @@ class FileActions:
         """Ask for the format, rig, rate, units, foot lock and range, then for a file name."""
         self._motion_frames(selected)  # fail before asking anything
         options = ExportOptions(self.window, selected=selected, suffix=suffix,
-                                foot_lock=self.window.editor.timeline.settings.foot_lock)
+                                foot_lock=self.window.editor.timeline.settings.foot_lock,
+                                selection_text=self.window.selection.describe() if self.window.selection.indices
+                                else "segment")
         if options.exec() != QDialog.DialogCode.Accepted:
             return
         selected = bool(options.range.currentData())
@@ -338,7 +341,7 @@ class FileActions:
 
     def export(self, path: Path, selected: bool = False, rig: str = "smpl", fps: int = FPS, units: str = "m",
                foot_lock: bool | None = None) -> Path | None:
-        """Write the timeline (or the selected segment) to `path`; its suffix picks the format.
+        """Write the timeline (or the selected segments) to `path`; its suffix picks the format.
 
         The file holds the motion the viewport shows, rotations and bones as they are (with
         `foot_lock` other than the project's setting, the same takes posed the other way).

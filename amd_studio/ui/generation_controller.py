@@ -81,6 +81,19 @@ class GenerationController(QObject):
             raise InvalidInputError(f"segment {index + 1} is locked: unlock it to regenerate it")
         self._start([index], seeds={index: secrets.randbelow(2**31)})
 
+    def regenerate_range(self, first: int, last: int) -> None:
+        """New takes of segments first..last, in order, each continuing from the one before;
+        the segment before the range is held fixed, and so are locked segments inside it."""
+        if first == last:
+            self.regenerate(first)
+            return
+        segments = self.editor.timeline.segments
+        free = [i for i in range(first, last + 1) if not segments[i].locked]
+        if not free:
+            raise InvalidInputError(
+                f"segments {first + 1}-{last + 1} are all locked: unlock them to regenerate them")
+        self._start(free, seeds={i: secrets.randbelow(2**31) for i in free})
+
     def refresh_stale(self) -> None:
         timeline = self.editor.timeline
         stale = [i for i, s in enumerate(timeline.segments) if s.status.state is SegmentState.STALE]

@@ -230,8 +230,7 @@ class MainWindow(QMainWindow):
         self._action(segment, "edit_prompt", lambda: self._with_selected(self.timeline_view.open_prompt_editor))
         self._action(segment, "move_left", lambda: self._move_selected(-1))
         self._action(segment, "move_right", lambda: self._move_selected(+1))
-        self._action(segment, "toggle_lock", lambda: self._with_selected(
-            lambda i: self.editor.set_locked(i, not self.editor.timeline[i].locked)))
+        self._action(segment, "toggle_lock", self.toggle_lock)
         self._action(segment, "auto_duration", lambda: self._with_selected(lambda i: self.editor.set_frames(i, None)))
         segment.addSeparator()
         self._action(segment, "previous_take", lambda: self._flip_take(-1))
@@ -240,7 +239,7 @@ class MainWindow(QMainWindow):
         generate = bar.addMenu("&Generate")
         self._action(generate, "generate_all", self.generation.generate_all)
         self._action(generate, "generate_from", lambda: self._with_selected(self.generation.generate_from))
-        self._action(generate, "regenerate", lambda: self._with_selected(self.generation.regenerate))
+        self._action(generate, "regenerate", lambda: self.generation.regenerate_range(*self._selected_range()))
         self._action(generate, "refresh_stale", self.generation.refresh_stale)
         self._action(generate, "cancel", self.generation.cancel).setEnabled(False)
 
@@ -264,6 +263,8 @@ class MainWindow(QMainWindow):
         self.follow_action = self._action(view, "follow", self.viewport.set_follow, checkable=True)
         self.follow_action.setChecked(True)
         self._action(view, "reset_view", self.viewport.reset_view)
+        self._action(view, "fit_timeline", self.timeline_view.fit_all)
+        self._action(view, "zoom_to_selection", self.timeline_view.zoom_to_selection)
         view.addSeparator()
         for name, option in (("show_grid", "grid"), ("show_shadow", "shadow"), ("show_path", "root_path"),
                              ("show_contacts", "contacts"), ("show_preview", "preview")):
@@ -296,6 +297,7 @@ class MainWindow(QMainWindow):
         self.play_button.clicked.connect(self.playback.toggle)
         self.playback.playing_changed.connect(lambda playing: self.play_button.setText("Pause" if playing else "Play"))
         self.playback.position_changed.connect(self._on_position)
+        self.playback.playing_changed.connect(self.timeline_view.set_playing)
         self.loop_choice.currentIndexChanged.connect(self._on_loop_choice)
         self.speed_choice.currentIndexChanged.connect(
             lambda i: self.playback.clock.set_speed(self.speed_choice.itemData(i)))
@@ -531,20 +533,35 @@ class MainWindow(QMainWindow):
         self.selection.select(self.editor.timeline.index_of(segment.id))
         self.timeline_view.open_prompt_editor(self.selection.index)
 
-    def delete_segment(self) -> None:
-        index = self.selection.index
-        if index is None:
+    def _selected_range(self) -> tuple[int, int]:
+        """First and last selected segment (the same one without a Shift+click range)."""
+        indices = self.selection.indices
+        if not indices:
             raise_no_selection()
-        self.editor.delete(index)
-        self.selection.select(min(index, len(self.editor.timeline) - 1) if len(self.editor.timeline) else None)
+        return indices[0], indices[-1]
+
+    def delete_segment(self) -> None:
+        first, last = self._selected_range()
+        if first == last:
+            self.editor.delete(first)
+        else:
+            self.editor.delete_range(first, last)
+        self.selection.select(min(first, len(self.editor.timeline) - 1) if len(self.editor.timeline) else None)
 
     def _move_selected(self, offset: int) -> None:
-        index = self.selection.index
-        if index is None:
-            raise_no_selection()
-        destination = index + offset
-        if 0 <= destination < len(self.editor.timeline):
-            self.editor.move(index, destination)
+        first, last = self._selected_range()
+        if not (0 <= first + offset and last + offset < len(self.editor.timeline)):
+            return
+        if first == last:
+            self.editor.move(first, first + offset)
+        else:
+            self.editor.move_range(first, last, first + offset)
+
+    def toggle_lock(self) -> None:
+        """Lock the selected segments, or unlock them when all are locked: one undo step."""
+        first, last = self._selected_range()
+        segments = self.editor.timeline.segments[first : last + 1]
+        self.editor.set_locked_range(first, last, not all(segment.locked for segment in segments))
 
     def _flip_take(self, offset: int) -> None:
         index = self.selection.index

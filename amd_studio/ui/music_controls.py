@@ -55,6 +55,7 @@ class MusicControls(QObject):
         self.window = window
         view = window.timeline_view
         self.lane = AudioLane(view.x_of, view.frame_at)
+        view.view_changed.connect(self.lane.update)  # zoomed or scrolled: the beats move with the blocks
         view.parentWidget().layout().addWidget(self.lane)
         self.player = AudioPlayer(self)
         self.panel = MusicPanel(window.editor)

@@ -51,6 +51,8 @@ SHORTCUTS: dict[str, tuple[str, tuple[str, ...]]] = {
     # View
     "follow": ("&Follow the character", ("F",)),
     "reset_view": ("&Reset view", ("R",)),
+    "fit_timeline": ("Timeline: fit &all", ("Shift+Z",)),
+    "zoom_to_selection": ("Timeline: &zoom to the selection", ("Z",)),
     "show_grid": ("Show ground grid", ()),
     "show_shadow": ("Show shadow", ()),
     "show_path": ("Show root path", ()),

@@ -1,23 +1,38 @@
 """The timeline editor: a time ruler with the playhead, and the segments as blocks under it.
 
-Block width is the segment's duration. Click selects, double-click edits the prompt in place,
-dragging a block reorders, dragging its right edge sets its duration, dragging on the ruler
-scrubs. Every edit goes through the `TimelineEditor`, so it is undoable.
+Block width is the segment's duration. Click selects, Shift+click selects the range up to
+another block, double-click edits the prompt in place, dragging a block (or a selected
+range) reorders, dragging its right edge sets its duration, dragging on the ruler scrubs.
+Ctrl+wheel zooms around the mouse, the wheel or the scroll bar scrolls a zoomed-in view, and
+the view follows the playhead. Every edit goes through the `TimelineEditor`, so it is undoable.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
-from PySide6.QtCore import QEvent, QPointF, QRectF, QSize, Qt, Signal
-from PySide6.QtGui import QAction, QBrush, QColor, QFont, QMouseEvent, QPainter, QPainterPath, QPen
-from PySide6.QtWidgets import QLineEdit, QMenu, QSizePolicy, QToolTip, QWidget
+from PySide6.QtCore import QEvent, QPointF, QRect, QRectF, QSize, Qt, Signal
+from PySide6.QtGui import (
+    QAction,
+    QBrush,
+    QColor,
+    QFont,
+    QFontMetrics,
+    QMouseEvent,
+    QPainter,
+    QPainterPath,
+    QPen,
+    QWheelEvent,
+)
+from PySide6.QtWidgets import QLineEdit, QMenu, QScrollBar, QSizePolicy, QToolTip, QWidget
 
-from amd_core.errors import AmdError
+from amd_core.errors import AmdError, InvalidInputError
 from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment, SegmentState
 from amd_studio.ui.palette import segment_colour
 from amd_studio.ui.selection import Selection
+from amd_studio.ui.timeline_zoom import TimelineZoom
 from amd_studio.ui.undo import TimelineEditor
 
 RULER_HEIGHT = 24
@@ -26,6 +41,12 @@ BLOCK_HEIGHT = 62
 MARGIN = 10
 EDGE_GRAB = 6  # pixels either side of a block's right edge that grab the edge
 DRAG_START = 6  # pixels of motion before a press on a block becomes a drag
+SCROLLBAR_HEIGHT = 12
+VIEW_HEIGHT = BLOCK_TOP + BLOCK_HEIGHT + 6 + SCROLLBAR_HEIGHT + 2
+ZOOM_STEP = 1.25  # scale change per wheel notch
+WHEEL_SCROLL = 0.15  # share of the view one wheel notch scrolls
+PLAYHEAD_HEAD = 5  # half the width of the playhead's triangle
+PLAYHEAD_COLOUR = QColor(255, 70, 70)
 
 STATE_COLOURS = {
     SegmentState.EMPTY: QColor(90, 90, 96),
@@ -51,6 +72,8 @@ class _DragState:
     x: float = 0.0
     frames: int = 0  # preview duration while resizing
     pixels_per_frame: float = 1.0  # frozen during a resize so the block does not jump
+    first: int = -1  # the blocks a reorder moves: first..last (a selected range, or `index`)
+    last: int = -1
 
 
 class TimelineView(QWidget):
@@ -58,6 +81,7 @@ class TimelineView(QWidget):
 
     seek_requested = Signal(float)
     prompt_editor_closed = Signal()
+    view_changed = Signal()  # zoomed or scrolled: views sharing the frame axis redraw
 
     def __init__(self, editor: TimelineEditor, selection: Selection, parent: QWidget | None = None):
         super().__init__(parent)
@@ -74,16 +98,25 @@ class TimelineView(QWidget):
         self._prompt_index = -1
         self._connected = None
         self._painted_layout: tuple[int, ...] | None = None
+        self.zoom = TimelineZoom()
+        self._playing = False
+        # A hand scroll while playing holds the view until the playhead is back in it.
+        self._follow_held = False
+        self._syncing_scrollbar = False
+        self.scrollbar = QScrollBar(Qt.Orientation.Horizontal, self)
+        self.scrollbar.setObjectName("timelineScrollBar")
+        self.scrollbar.valueChanged.connect(self._on_scrollbar)
+        self.scrollbar.hide()
         self.setMouseTracking(True)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
-        self.setMinimumHeight(BLOCK_TOP + BLOCK_HEIGHT + 10)
+        self.setMinimumHeight(VIEW_HEIGHT)
         self.setAccessibleName("Timeline")
         selection.changed.connect(self.update)
         self.bind_timeline()
 
     def sizeHint(self) -> QSize:
-        return QSize(900, BLOCK_TOP + BLOCK_HEIGHT + 10)
+        return QSize(900, VIEW_HEIGHT)
 
     def bind_timeline(self) -> None:
         """Follow `editor.timeline` (call again after the document was replaced)."""
@@ -96,7 +129,8 @@ class TimelineView(QWidget):
         self._connected.structure_changed.connect(self._on_structure_changed)
         self._connected.settings_changed.connect(self._on_structure_changed)
         self._painted_layout = None
-        self.update()
+        self.zoom.fit()
+        self._refresh_view()
 
     def _layout(self) -> tuple[int, ...]:
         return tuple(self.editor.timeline.start_frames()) + (self.editor.timeline.total_frames(),)
@@ -107,30 +141,32 @@ class TimelineView(QWidget):
         if self._layout() == self._painted_layout and 0 <= index < len(self.editor.timeline):
             self.update(self.block_rect(index).adjusted(-3, -6, 3, 3).toAlignedRect())
         else:
-            self.update()
+            self._refresh_view()
 
     def _on_structure_changed(self) -> None:
         if self._prompt_edit is not None and self._prompt_index >= len(self.editor.timeline):
             self.close_prompt_editor(commit=False)
-        self.update()
+        self._refresh_view()
 
-    # ----- geometry
+    # ----- geometry (frames to pixels through the zoom and scroll)
+    def _zoom(self) -> TimelineZoom:
+        self.zoom.set_extent(self.width() - 2 * MARGIN, self.editor.timeline.total_frames())
+        return self.zoom
+
     def pixels_per_frame(self) -> float:
-        total = max(self.editor.timeline.total_frames(), MIN_FRAMES)
-        return max(self.width() - 2 * MARGIN, 50) / total
+        return self._zoom().scale
 
     def x_of(self, frame: float) -> float:
-        return MARGIN + frame * self.pixels_per_frame()
+        return MARGIN + self._zoom().x_of(frame)
 
     def frame_at(self, x: float) -> float:
-        return (x - MARGIN) / self.pixels_per_frame()
+        return self._zoom().frame_at(x - MARGIN)
 
     def block_rect(self, index: int) -> QRectF:
         timeline = self.editor.timeline
         start = timeline.start_frames()[index]
         frames = timeline[index].display_frames
-        ppf = self.pixels_per_frame()
-        return QRectF(MARGIN + start * ppf, BLOCK_TOP, frames * ppf, BLOCK_HEIGHT)
+        return QRectF(self.x_of(start), BLOCK_TOP, frames * self.pixels_per_frame(), BLOCK_HEIGHT)
 
     def block_at(self, point: QPointF) -> int | None:
         for index in range(len(self.editor.timeline)):
@@ -162,13 +198,22 @@ class TimelineView(QWidget):
         if index is None:
             self.selection.select(None)
             return
-        self.selection.select(index)
+        if event.modifiers() & Qt.KeyboardModifier.ShiftModifier:
+            self.selection.extend_to(index)
+            return
+        selected = self.selection.indices
         if self._on_right_edge(index, position.x()):
+            self.selection.select(index)
             segment = self.editor.timeline[index]
             self._drag = _DragState(_Drag.RESIZE, index, position.x(), position.x(),
                                     segment.display_frames, self.pixels_per_frame())
+        elif index in selected and len(selected) > 1:
+            # a press inside a range drags the whole range; a click without dragging selects one
+            self._drag = _DragState(_Drag.PRESSED, index, position.x(), position.x(),
+                                    first=selected[0], last=selected[-1])
         else:
-            self._drag = _DragState(_Drag.PRESSED, index, position.x(), position.x())
+            self.selection.select(index)
+            self._drag = _DragState(_Drag.PRESSED, index, position.x(), position.x(), first=index, last=index)
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
         x = event.position().x()
@@ -195,16 +240,26 @@ class TimelineView(QWidget):
         self.setCursor(Qt.CursorShape.ArrowCursor)
         try:
             if drag.kind is _Drag.REORDER:
-                gap = self._drop_position(event.position().x())
-                destination = gap - 1 if gap > drag.index else gap
-                if destination != drag.index:
-                    self.editor.move(drag.index, destination)
+                self._drop(drag, self._drop_position(event.position().x()))
+            elif drag.kind is _Drag.PRESSED and drag.first != drag.last:
+                self.selection.select(drag.index)
             elif drag.kind is _Drag.RESIZE:
                 if drag.frames != self.editor.timeline[drag.index].display_frames:
                     self.editor.set_frames(drag.index, drag.frames)
         except AmdError as error:
             self.window().statusBar().showMessage(str(error), 6000)
         self.update()
+
+    def _drop(self, drag: _DragState, gap: int) -> None:
+        """Move the dragged block (or range) to gap `gap`: one undo step."""
+        count = drag.last - drag.first + 1
+        if drag.first <= gap <= drag.last + 1:
+            return  # dropped onto itself
+        destination = gap if gap < drag.first else gap - count
+        if count == 1:
+            self.editor.move(drag.first, destination)
+        else:
+            self.editor.move_range(drag.first, drag.last, destination)
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:
         index = self.block_at(event.position())
@@ -213,17 +268,96 @@ class TimelineView(QWidget):
 
     def contextMenuEvent(self, event) -> None:
         index = self.block_at(QPointF(event.pos()))
-        if index is not None:
-            self.selection.select(index)
+        if index is not None and index not in self.selection.indices:
+            self.selection.select(index)  # inside a range the menu acts on the range
         if self.context_actions:
             menu = QMenu(self)
             menu.addActions(self.context_actions)
             menu.exec(event.globalPos())
 
     def _scrub(self, x: float) -> None:
+        x = min(max(x, MARGIN), self.width() - MARGIN)  # a drag past the edge does not run the view away
         total = self.editor.timeline.total_frames()
         frame = min(max(self.frame_at(x), 0.0), max(total - 1, 0))
         self.seek_requested.emit(frame)
+
+    # ----- zoom and scroll
+    def wheelEvent(self, event: QWheelEvent) -> None:
+        delta = event.angleDelta()
+        if event.modifiers() & Qt.KeyboardModifier.ControlModifier:
+            if delta.y():
+                self.zoom_at(event.position().x(), ZOOM_STEP ** (delta.y() / 120))
+            event.accept()
+            return
+        notches = (delta.x() or delta.y()) / 120
+        if notches and not self._zoom().fitted:
+            self.scroll_by_hand(-notches * WHEEL_SCROLL * self.zoom.view_width)
+            event.accept()
+        else:
+            event.ignore()
+
+    def zoom_at(self, x: float, factor: float) -> None:
+        """Scale the time axis by `factor`, keeping the frame under `x` (view pixels) in place."""
+        if self._zoom().zoom_at(x - MARGIN, factor):
+            self._refresh_view()
+
+    def fit_all(self) -> None:
+        """Show the whole timeline."""
+        self._zoom().fit()
+        self._refresh_view()
+
+    def zoom_to_selection(self) -> None:
+        """Fill the view with the selected segments."""
+        indices = self.selection.indices
+        if not indices:
+            raise InvalidInputError("select a segment to zoom to: click its block (Shift+click another for a range)")
+        starts = self.editor.timeline.start_frames()
+        last = indices[-1]
+        self._zoom().show_frames(starts[indices[0]], starts[last] + self.editor.timeline[last].display_frames)
+        self._refresh_view()
+
+    def scroll_by_hand(self, pixels: float) -> None:
+        """A scroll the user made: while playing, the view stays where they put it until the
+        playhead comes back into it; while paused nothing moves it but the playhead moving."""
+        if self._zoom().scroll_by(pixels):
+            self._follow_held = self._playing and not self._playhead_in_view()
+            self._refresh_view()
+
+    def set_playing(self, playing: bool) -> None:
+        """Playback started or stopped: a new start follows the playhead again."""
+        self._playing = bool(playing)
+        self._follow_held = False
+        if self._playing and self._zoom().follow(self.playhead):
+            self._refresh_view()
+
+    def visible_frames(self) -> tuple[float, float]:
+        return self._zoom().visible_frames()
+
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        self.scrollbar.setGeometry(MARGIN, self.height() - SCROLLBAR_HEIGHT - 2, max(self.width() - 2 * MARGIN, 1),
+                                   SCROLLBAR_HEIGHT)
+        self._refresh_view()
+
+    def _refresh_view(self) -> None:
+        """After the scale, the scroll or the timeline's length changed: scroll bar, repaint,
+        and the lanes that share the frame axis."""
+        zoom = self._zoom()
+        self._syncing_scrollbar = True
+        try:
+            self.scrollbar.setRange(0, math.ceil(zoom.max_scroll))
+            self.scrollbar.setPageStep(max(int(zoom.view_width), 1))
+            self.scrollbar.setSingleStep(max(int(zoom.view_width * WHEEL_SCROLL), 1))
+            self.scrollbar.setValue(round(zoom.scroll))
+        finally:
+            self._syncing_scrollbar = False
+        self.scrollbar.setVisible(not zoom.fitted)
+        self.update()
+        self.view_changed.emit()
+
+    def _on_scrollbar(self, value: int) -> None:
+        if not self._syncing_scrollbar:
+            self.scroll_by_hand(value - self.zoom.scroll)
 
     # ----- prompt editing in place
     def open_prompt_editor(self, index: int) -> None:
@@ -270,13 +404,27 @@ class TimelineView(QWidget):
 
     # ----- painting
     def set_playhead(self, frame: float) -> None:
-        if frame != self.playhead:
-            old = self.x_of(self.playhead)
-            self.playhead = frame
-            new = self.x_of(frame)
-            # repaint only the strips the playhead left and entered
-            self.update(int(old) - 3, 0, 7, self.height())
-            self.update(int(new) - 3, 0, 7, self.height())
+        if frame == self.playhead:
+            return
+        old = self.x_of(self.playhead)
+        self.playhead = frame
+        if self._follow_held and self._playhead_in_view():
+            self._follow_held = False
+        if not self._follow_held and self._zoom().follow(frame):
+            self._refresh_view()  # the playhead ran out of view: turn the page
+            return
+        # repaint only the strips the playhead left and entered
+        self.update(self.playhead_strip(old))
+        self.update(self.playhead_strip(self.x_of(frame)))
+
+    def playhead_strip(self, x: float) -> QRect:
+        """The pixels a playhead drawn at `x` covers: its triangle and antialiased edges."""
+        reach = PLAYHEAD_HEAD + 3
+        return QRect(math.floor(x) - reach, 0, 2 * reach + 1, self.height())
+
+    def _playhead_in_view(self) -> bool:
+        low, high = self._zoom().visible_frames()
+        return low <= self.playhead <= high
 
     def paintEvent(self, event) -> None:
         self._painted_layout = self._layout()
@@ -285,15 +433,16 @@ class TimelineView(QWidget):
         painter.fillRect(self.rect(), QColor(32, 33, 36))
         self._paint_ruler(painter)
         timeline = self.editor.timeline
-        selected = self.selection.index
+        selected = set(self.selection.indices)
+        self._paint_selection_span(painter)
         for index, segment in enumerate(timeline.segments):
             rect = self.block_rect(index)
             if self._drag.kind is _Drag.RESIZE and index == self._drag.index:
                 rect.setWidth(self._drag.frames * self._drag.pixels_per_frame)
-            if self._drag.kind is _Drag.REORDER and index == self._drag.index:
+            if self._drag.kind is _Drag.REORDER and self._drag.first <= index <= self._drag.last:
                 rect.translate(self._drag.x - self._drag.press_x, -4)
                 painter.setOpacity(0.75)
-            self._paint_block(painter, rect, index, segment, index == selected)
+            self._paint_block(painter, rect, index, segment, index in selected)
             painter.setOpacity(1.0)
         if not timeline.segments:
             painter.setPen(QColor(170, 170, 170))
@@ -301,7 +450,7 @@ class TimelineView(QWidget):
                              "No segments yet: Segment > Add segment (Ctrl+N)")
         if self._drag.kind is _Drag.REORDER:
             gap = self._drop_position(self._drag.x)
-            x = MARGIN if gap == 0 else self.block_rect(gap - 1).right()
+            x = self.x_of(0) if gap == 0 else self.block_rect(gap - 1).right()
             painter.setPen(QPen(QColor(255, 255, 255), 3))
             painter.drawLine(QPointF(x, BLOCK_TOP - 2), QPointF(x, BLOCK_TOP + BLOCK_HEIGHT + 2))
         self._paint_playhead(painter)
@@ -354,11 +503,11 @@ class TimelineView(QWidget):
 
         dark_text = state in (SegmentState.DONE, SegmentState.GENERATING) and base.lightness() > 140
         painter.setPen(QColor(20, 20, 20) if dark_text else QColor(235, 235, 235))
-        inner = rect.adjusted(6, 4, -6, -8)
+        painter.setFont(self.label_font())
+        inner = self.label_rect(rect)
         metrics = painter.fontMetrics()
         warned = bool(self.block_warnings.get(segment.id))
-        title = metrics.elidedText(f"{index + 1}  {segment.prompt}", Qt.TextElideMode.ElideRight,
-                                   int(inner.width() - (18 if warned else 0)))
+        title = self.fitted_title(index, metrics, inner.width() - (18 if warned else 0))
         if warned:
             self._paint_warning(painter, QPointF(rect.right() - 15, rect.top() + 5))
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, title)
@@ -367,6 +516,46 @@ class TimelineView(QWidget):
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, details)
         if segment.locked:
             self._paint_lock(painter, QPointF(rect.right() - 14, rect.bottom() - 20))
+
+    # ----- block labels that stay readable however narrow the block
+    def label_font(self) -> QFont:
+        return QFont(self.font().family(), 8)
+
+    @staticmethod
+    def label_rect(rect: QRectF) -> QRectF:
+        """Where a block's two lines of text go: less padding on a narrow block."""
+        pad = 6 if rect.width() > 60 else 2
+        return rect.adjusted(pad, 4, -pad, -8)
+
+    def fitted_title(self, index: int, metrics: QFontMetrics, width: float) -> str:
+        """The block's first line in `width` pixels: its number, then as much of its prompt as
+        fits (elided); just the number when no letter of the prompt fits."""
+        number = f"{index + 1}"
+        prompt = self.editor.timeline[index].prompt
+        full = f"{number}  {prompt}"
+        if metrics.horizontalAdvance(full) <= width:
+            return full
+        room = int(width - metrics.horizontalAdvance(number + "  "))
+        rest = metrics.elidedText(prompt, Qt.TextElideMode.ElideRight, room) if room > 0 else ""
+        if not rest.rstrip("…").strip():
+            return number
+        return f"{number}  {rest}"
+
+    def block_title(self, index: int) -> str:
+        """The first line block `index` shows now."""
+        warned = bool(self.block_warnings.get(self.editor.timeline[index].id))
+        width = self.label_rect(self.block_rect(index)).width() - (18 if warned else 0)
+        return self.fitted_title(index, QFontMetrics(self.label_font()), width)
+
+    def _paint_selection_span(self, painter: QPainter) -> None:
+        """A band under the ruler across a selected range, so a range reads as one."""
+        indices = self.selection.indices
+        if len(indices) < 2 or self._drag.kind is _Drag.REORDER:
+            return
+        left = self.block_rect(indices[0]).left()
+        right = self.block_rect(indices[-1]).right()
+        painter.fillRect(QRectF(left, RULER_HEIGHT + 1, right - left, BLOCK_TOP - RULER_HEIGHT - 2),
+                         QColor(255, 255, 255, 150))
 
     def block_details(self, index: int) -> str:
         """The block's second line: its length (the one asked for, when the take is not that long
@@ -403,7 +592,7 @@ class TimelineView(QWidget):
     def block_tooltip(self, index: int) -> str:
         """The block's tooltip: its prompt, and its warnings."""
         segment = self.editor.timeline[index]
-        lines = [f"{index + 1}. {segment.prompt}"]
+        lines = [f"{index + 1}. {segment.prompt}", self.block_details(index)]
         lines += [f"⚠ {warning}" for warning in self.block_warnings.get(segment.id, ())]
         return "\n".join(lines)
 
@@ -429,7 +618,7 @@ class TimelineView(QWidget):
 
     def _paint_playhead(self, painter: QPainter) -> None:
         x = self.x_of(self.playhead)
-        painter.setPen(QPen(QColor(255, 70, 70), 2))
+        painter.setPen(QPen(PLAYHEAD_COLOUR, 2))
         painter.drawLine(QPointF(x, 0), QPointF(x, self.height()))
-        painter.setBrush(QColor(255, 70, 70))
-        painter.drawPolygon([QPointF(x - 5, 0), QPointF(x + 5, 0), QPointF(x, 7)])
+        painter.setBrush(PLAYHEAD_COLOUR)
+        painter.drawPolygon([QPointF(x - PLAYHEAD_HEAD, 0), QPointF(x + PLAYHEAD_HEAD, 0), QPointF(x, 7)])

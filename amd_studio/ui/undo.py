@@ -103,6 +103,21 @@ class TimelineEditor:
     def move(self, source: int, destination: int) -> None:
         self._edit("Move segment", lambda: self.timeline.move(source, destination))
 
+    # ----- a range of segments, each edit one undo step
+    def delete_range(self, first: int, last: int) -> None:
+        self._edit(_counted("Delete", first, last), lambda: self.timeline.delete_range(first, last))
+
+    def move_range(self, first: int, last: int, destination: int) -> None:
+        """Move segments first..last so the first of them lands at `destination`."""
+        self._edit(_counted("Move", first, last), lambda: self.timeline.move_range(first, last, destination))
+
+    def set_locked_range(self, first: int, last: int, locked: bool) -> None:
+        def change() -> None:
+            for index in range(first, last + 1):
+                self.timeline.set_locked(index, locked)
+
+        self._edit(_counted("Lock" if locked else "Unlock", first, last), change)
+
     # ----- one segment
     def set_prompt(self, index: int, prompt: str) -> None:
         self._edit("Edit prompt", lambda: self.timeline.set_prompt(index, prompt))
@@ -162,3 +177,9 @@ class TimelineEditor:
             self.timeline.add_take(index, take)
 
         self._edit(text, change)
+
+
+def _counted(verb: str, first: int, last: int) -> str:
+    """An undo step's name: "Move segment", "Move 5 segments"."""
+    count = last - first + 1
+    return f"{verb} segment" if count == 1 else f"{verb} {count} segments"
