@@ -45,6 +45,8 @@ class TurntableSettings:
     pitch_degrees: float = 12.0
 
     def check(self, suffix: str) -> None:
+        if not (isinstance(self.size, tuple) and len(self.size) == 2):
+            raise InvalidInputError(f"a turntable's size is (width, height) in pixels, got {self.size!r}")
         width, height = self.size
         if not all(isinstance(v, (int, np.integer)) and 16 <= v <= MAX_SIDE for v in (width, height)):
             raise InvalidInputError(f"a turntable's size must be 16..{MAX_SIDE} pixels a side, got {width}x{height}")

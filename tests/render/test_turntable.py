@@ -72,6 +72,7 @@ def test_a_cancelled_recording_leaves_nothing(tmp_path):
     ("turn.avi", TurntableSettings(), "as .mp4 or .gif"),
     ("turn.mp4", TurntableSettings(size=(321, 240)), "even width and height"),
     ("turn.gif", TurntableSettings(size=(8, 8)), "16..3840 pixels"),
+    ("turn.gif", TurntableSettings(size=None), "width, height"),
 ])
 def test_bad_requests_say_what_to_change(tmp_path, name, settings, message):
     with pytest.raises(InvalidInputError, match=message):
