@@ -1,8 +1,15 @@
 """Beat Align Score of a music model's dances against the same dances shuffled in time.
 
+    .venv/bin/python benchmarks/dance_beat_align.py --model dance --songs SONGS [--bandai BANDAI]
     .venv/bin/python benchmarks/dance_beat_align.py --model dance --data DIR [--dances 60]
         [--guidance 2.5 5.0] [--steps 20]
 
+With --songs (a folder filled by scripts/fetch_validation_songs.py): per real song, the
+dance's BAS with and without beat guidance, the same dance shuffled in 2-s blocks, the ratio,
+and the real dance floor (the Bandai dance clips of --bandai under the song; see
+`amd_core.evaluation.real_songs`).
+
+With --data:
 For each guidance weight: music-only dances on the test split's synthesised tracks (as
 `amd eval --only music` makes them), their Beat Align Score, the same dances shuffled in time
 (blocks of 0.5 s, five shuffles each), the paired difference with its 95% interval, and the
@@ -20,12 +27,19 @@ import numpy as np
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="dance")
-    parser.add_argument("--data", required=True)
+    parser.add_argument("--data", help="dataset folder with synthesised tracks (`amd data music`)")
+    parser.add_argument("--songs", help="folder of the real validation songs")
+    parser.add_argument("--bandai", help="Bandai dataset folder: its dance clips give the real dance floor")
     parser.add_argument("--dances", type=int, default=60)
-    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--steps", type=int, default=None, help="default: the model's own; 20 with --data")
     parser.add_argument("--guidance", type=float, nargs="+", default=[2.5])
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    if args.songs:
+        return real_songs(args)
+    if not args.data:
+        parser.error("give --songs SONGS (real songs) or --data DIR (synthesised tracks)")
+    args.steps = args.steps or 20
 
     from amd_core.audio.beats import beat_align_score, motion_beats
     from amd_core.checkpoint import load_checkpoint
@@ -78,6 +92,19 @@ def main() -> None:
         print(f"| {g:g} | {bas.format()} | {shuf.format()} | {diff.format()} | {above:.0%} | {fid_k:.1f} | "
               f"{fid_g:.2f} | {seconds:.0f} |")
     print(f"real motion under its own track: BAS {real_scores.format()}")
+
+
+def real_songs(args) -> None:
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.evaluation.real_songs import evaluate_real_songs, real_dance_clips, real_songs_table
+    from amd_core.generation.generator import Generator
+
+    checkpoint = load_checkpoint(args.model)
+    generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance[0])
+    dances = real_dance_clips(args.bandai) if args.bandai else None
+    rows = evaluate_real_songs(generator, args.songs, real_dances=dances, seed=args.seed)
+    print(f"model {checkpoint.name}, {generator.steps} sampling steps, guidance {generator.guidance:g}")
+    print(real_songs_table(rows))
 
 
 if __name__ == "__main__":

@@ -55,8 +55,12 @@ def dance_requests(
     prompts: Sequence[str] | None = None,
     seed: int = 0,
     segment_seconds: float = DEFAULT_SEGMENT_SECONDS,
+    beat_guidance: bool | None = None,
 ) -> tuple[list[SegmentRequest], DanceMusic]:
-    """The segment requests of a dance to `song` (a path or an `Audio`), and its music."""
+    """The segment requests of a dance to `song` (a path or an `Audio`), and its music.
+
+    Each request carries the beats under it; `beat_guidance` (None: the generator's choice)
+    says whether the sampler steers the motion's beats onto them."""
     from amd_core.audio.features import music_features
     from amd_core.audio.loading import Audio, load_audio
 
@@ -80,7 +84,9 @@ def dance_requests(
             f"the dance has {len(lengths)} segments of about {segment_seconds:g} s; give one prompt for all, "
             f"one per segment ({len(lengths)}), or none, not {len(prompts)}")
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
-    requests = [SegmentRequest(text, None, seed + i, music=analysis.features[s:s + n])
+    beats = np.asarray(analysis.beat_frames)
+    requests = [SegmentRequest(text, None, seed + i, music=analysis.features[s:s + n],
+                               beats=tuple(beats[(beats >= s) & (beats < s + n)] - s), beat_guidance=beat_guidance)
                 for i, (text, s, n) in enumerate(zip(texts, starts, lengths))]
     music = DanceMusic(analysis.features, analysis.beat_frames, analysis.tempo_bpm, tuple(int(s) for s in starts))
     return requests, music
