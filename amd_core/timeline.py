@@ -473,6 +473,26 @@ class Timeline:
         )
         self._edit_motion(index, updated)
 
+    def add_inbetween_take(self, index: int, take: Take) -> None:
+        """Keep `take` as segment `index`'s active take where it was made to end where the next
+        segment's motion begins (an in-between): the takes that continued the take it replaces
+        continue this one now (their recorded past says so), so they stay done."""
+        segment = self[index]
+        replaced = segment.take.id if segment.take is not None else None
+        segments = list(self._segments)
+        for position in range(index + 1, len(segments)):
+            later = segments[position]
+            active = later.take
+            if replaced is None or active is None or active.past is None or len(active.past) <= index \
+                    or active.past[index] != replaced:
+                continue
+            past = active.past[:index] + (take.id,) + active.past[index + 1:]
+            takes = list(later.takes)
+            takes[later.active_take] = dataclasses.replace(active, past=past)
+            segments[position] = later.replace(takes=tuple(takes))
+        self._segments = tuple(segments)  # announced with the new take, by _edit_motion
+        self.add_take(index, take)
+
     def select_take(self, index: int, take_index: int) -> None:
         segment = self[index]
         if not 0 <= take_index < len(segment.takes):

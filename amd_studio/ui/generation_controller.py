@@ -20,7 +20,7 @@ from amd_core.errors import AmdError, InvalidInputError
 from amd_core.generation.requests import SegmentRequest, SegmentResult
 from amd_core.stage import StageReport
 from amd_core.timeline import STALE_PAST, SegmentState, Status, Take
-from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, segment_path
+from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, plan_inbetween, segment_path
 from amd_studio.ui.undo import TimelineEditor
 from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
 
@@ -93,6 +93,35 @@ class GenerationController(QObject):
             raise InvalidInputError(
                 f"segments {first + 1}-{last + 1} are all locked: unlock them to regenerate them")
         self._start(free, seeds={i: secrets.randbelow(2**31) for i in free})
+
+    def regenerate_inbetween(self, index: int) -> None:
+        """A new take of segment `index` that ends where the next segment begins: the segment
+        before it is its condition and the next one is held as it is (neither seam moves)."""
+        if self._job is not None:
+            raise InvalidInputError("a generation is already running: cancel it (Esc) or wait for it")
+        song = self.song_source() if self.song_source is not None else None
+        plan = plan_inbetween(self.editor.timeline, index, secrets.randbelow(2**31), song)
+        self._retire_prediction()
+        self._run(plan)
+
+    def regenerate_across_seam(self, after: int) -> None:
+        """Mend the seam before segment `after`: a new take of that segment on the one before it
+        (in between, when a next segment with motion follows, so the seam after it stays); when it
+        is locked, a new take of the segment before the seam that ends where it begins."""
+        segments = self.editor.timeline.segments
+        if not 0 < after < len(segments):
+            raise InvalidInputError(f"there is no seam before segment {after + 1}")
+        if not segments[after].locked:
+            following = segments[after + 1] if after + 1 < len(segments) else None
+            if following is not None and following.take is not None:
+                self.regenerate_inbetween(after)
+            else:
+                self.regenerate(after)
+        elif not segments[after - 1].locked:
+            self.regenerate_inbetween(after - 1)
+        else:
+            raise InvalidInputError(
+                f"segments {after} and {after + 1} are both locked: unlock one of them to mend the seam between them")
 
     def refresh_stale(self) -> None:
         timeline = self.editor.timeline
@@ -259,7 +288,7 @@ class GenerationController(QObject):
             return
         regenerated = result.seed != timeline[index].seed
         verb = "Regenerate" if regenerated else "Generate"
-        self.editor.add_take(index, take, f"{verb} segment {index + 1}")
+        self._keep_take(index, take, result, f"{verb} segment {index + 1}")
         self._made[segment_id] = take
         if not inputs_kept:
             # edited while it was being generated: it is not what the timeline now asks for
@@ -268,6 +297,13 @@ class GenerationController(QObject):
             timeline.set_status(index, Status(SegmentState.STALE))
         self._planned = [s for s in self._planned if s != segment_id]
         self._any_finished = True
+
+    def _keep_take(self, index: int, take: Take, result: SegmentResult, text: str) -> None:
+        """The new take, through the undo stack; an in-between keeps the next segment as it is."""
+        if result.extra.get("inbetween"):
+            self.editor.add_inbetween_take(index, take, text.replace("Regenerate", "Regenerate in-between", 1))
+        else:
+            self.editor.add_take(index, take, text)
 
     def _past_made_on(self, segment_id: str) -> tuple[str, ...]:
         """The take ids of the motions before `segment_id` that the model continued (`Take.past`)."""

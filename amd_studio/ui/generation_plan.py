@@ -9,6 +9,7 @@ they will play: after everything before them, not at the origin.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from amd_core.errors import InvalidInputError
 from amd_core.generation.requests import SegmentRequest, SegmentResult
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.motion_format import FEATURE_DIM
 from amd_core.timeline import Segment, Timeline
 
@@ -26,6 +28,8 @@ class PlanStep:
     segment_id: str
     request: SegmentRequest | None  # None: hold the segment's active take
     held: SegmentResult | None = None
+    # An in-between: the next segment's motion, held, that this segment must lead into.
+    end: SegmentResult | None = None
 
     @property
     def generates(self) -> bool:
@@ -51,12 +55,14 @@ def held_result(segment: Segment, index: int) -> SegmentResult:
     return SegmentResult(index, take.prompt, take.seed, take.feature_rows, take.features.copy())
 
 
-def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | None = None) -> SegmentRequest:
-    """What the generator is asked for segment `segment`: its prompt, length, seed, music, and
-    its end mark and floor path (a path of one point is not a path yet: it is left out)."""
+def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | None = None,
+                project: SamplingChoice = SamplingChoice()) -> SegmentRequest:
+    """What the generator is asked for segment `segment`: its prompt, length, seed, music, its
+    end mark and floor path (a path of one point is not a path yet: it is left out), and its
+    sampling (its own over the `project`'s; the model's own where neither chooses)."""
     return SegmentRequest(segment.prompt, segment.frames if music is None else None,
                           segment.seed if seed is None else seed, music=music,
-                          mark=segment.mark, path=segment_path(segment))
+                          mark=segment.mark, path=segment_path(segment), sampling=segment.sampling.over(project))
 
 
 def segment_path(segment: Segment) -> tuple[tuple[float, float], ...] | None:
@@ -109,7 +115,8 @@ def plan_generation(
         segment = segments[index]
         if index in wanted:
             steps.append(PlanStep(index, segment.id,
-                                  request_for(segment, seeds.get(index), music_for(timeline, index, song))))
+                                  request_for(segment, seeds.get(index), music_for(timeline, index, song),
+                                              timeline.settings.sampling)))
         elif segment.take is not None:
             steps.append(PlanStep(index, segment.id, None, held_result(segment, index)))
         else:
@@ -121,3 +128,22 @@ def plan_generation(
     prefix_rows = [s.take.features for s in segments[: max(first - 1, 0)] if s.take is not None]
     prefix = np.concatenate(prefix_rows, axis=0) if prefix_rows else np.zeros((0, FEATURE_DIM), np.float32)
     return GenerationPlan(tuple(steps), prefix)
+
+
+def plan_inbetween(timeline: Timeline, index: int, seed: int, song=None) -> GenerationPlan:
+    """Plan to regenerate segment `index` between its held neighbours (`amd_core.generation.inbetween`):
+    the one before is its condition, as always; the next one's motion is where it must end."""
+    segments = timeline.segments
+    if not 0 <= index < len(segments):
+        raise InvalidInputError(f"segment {index + 1} does not exist: the timeline has {len(segments)} segments")
+    if segments[index].locked:
+        raise InvalidInputError(f"segment {index + 1} is locked: unlock it to regenerate it in between")
+    if index + 1 >= len(segments) or segments[index + 1].take is None:
+        raise InvalidInputError(
+            f"an in-between ends where the next segment begins, but segment {index + 1} has "
+            f"{'no next segment' if index + 1 >= len(segments) else 'a next segment without motion'}: "
+            "use Regenerate instead")
+    plan = plan_generation(timeline, [index], {index: seed}, song)
+    steps = tuple(dataclasses.replace(step, end=held_result(segments[index + 1], index + 1))
+                  if step.generates else step for step in plan.steps)
+    return GenerationPlan(steps, plan.prefix)

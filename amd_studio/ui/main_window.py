@@ -34,6 +34,8 @@ from amd_studio.ui.posing import PoseJob, snapshot
 from amd_studio.ui.plots import MotionPlots
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.shortcuts import SHORTCUTS
+from amd_studio.ui.sampling_controls import SamplingControls
+from amd_studio.ui.seam_controls import SeamControls
 from amd_studio.ui.stage_controls import StageControls
 from amd_studio.ui.stall_meter import StallMeter
 from amd_studio.ui.timeline_view import TimelineView
@@ -92,6 +94,8 @@ class MainWindow(QMainWindow):
         self.music = MusicControls(self)
         self.generation.song_source = lambda: self.music.song
         self.blocking = StageControls(self)  # the stage, marks and paths
+        self.sampling = SamplingControls(self)  # steps, guidance and sampler, project and segment
+        self.seams = SeamControls(self)  # seam scores, regenerate across a seam, in-betweens
         self.viewing = ViewportControls(self)  # views, second camera, onion skin, counter, turntable
         self.selection.select(0 if len(timeline) else None)
         self.files.update_title()

@@ -1,4 +1,9 @@
-"""Motion plots synced to the playhead: joint speeds, foot contacts, root height, seams."""
+"""Motion plots synced to the playhead: joint speeds, foot contacts, root height, seams.
+
+Each scored seam (`amd_core.evaluation.seam_score`) gets a marker at its frame on top of the
+speed plot, green within the real transitions' range and in the warning colour above it; the
+marker's tooltip gives the number.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES
 from amd_core.timeline import FPS
 from amd_studio.ui.motion import TimelineMotion
+from amd_studio.ui.timeline_marks import SEAM_OK, SEAM_WARNING
 
 # What a choreographer usually watches: the hands, the feet and the pelvis.
 DEFAULT_SPEED_JOINTS = (0, 20, 21, 10, 11)
@@ -84,11 +90,33 @@ class MotionPlots(QWidget):
         self._contact_curves = [self.contacts.plot(pen=pg.mkPen(LINE_COLOURS[n], width=1.5))
                                 for n in range(len(FOOT_JOINTS))]
         self._height_curve = self.height_plot.plot(pen=pg.mkPen((200, 200, 210), width=1.5))
+        self.seam_markers = pg.ScatterPlotItem(size=11, symbol="d", hoverable=True, tip=self._seam_tip)
+        self.speed.addItem(self.seam_markers, ignoreBounds=True)
+        self.seam_scores: list = []
         self.setMinimumHeight(210)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addLayout(header)
         layout.addWidget(self.graphics, 1)
+
+    def set_seam_scores(self, scores) -> None:
+        """Markers at the scored seams, placed at the top of the speed plot's data."""
+        self.seam_scores = list(scores)
+        self._place_seam_markers()
+
+    def _place_seam_markers(self) -> None:
+        top = 1.0
+        if self._motion is not None and self._motion.frames and self._motion.has_motion.any():
+            speeds = joint_speeds(self._motion.joints)[:, list(self.selected_joints())]
+            top = float(np.nanmax(speeds[self._motion.has_motion])) * 1.05 or 1.0
+        spots = [{"pos": (score.frame / FPS, top), "data": score,
+                  "brush": pg.mkBrush(SEAM_WARNING if score.above_real else SEAM_OK),
+                  "pen": pg.mkPen((20, 20, 22))} for score in self.seam_scores]
+        self.seam_markers.setData(spots)
+
+    @staticmethod
+    def _seam_tip(x, y, data) -> str:
+        return data.describe()
 
     def selected_joints(self) -> tuple[int, ...]:
         return JOINT_CHOICES[self.joints_choice.currentText()]
@@ -131,6 +159,7 @@ class MotionPlots(QWidget):
                           connect="finite")
         self._height_curve.setData(seconds, np.where(mask, motion.joints[:, 0, 1], np.nan), connect="finite")
         self._show_seams(motion.seams)
+        self._place_seam_markers()
         self.speed.setXRange(0, max(motion.frames - 1, 1) / FPS, padding=0.01)
 
     def _show_seams(self, seams) -> None:

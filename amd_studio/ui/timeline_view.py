@@ -30,6 +30,7 @@ from PySide6.QtWidgets import QLineEdit, QMenu, QScrollBar, QSizePolicy, QToolTi
 
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment, SegmentState
+from amd_studio.ui import timeline_marks
 from amd_studio.ui.palette import segment_colour
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.timeline_zoom import TimelineZoom
@@ -93,6 +94,11 @@ class TimelineView(QWidget):
         # What a block warns about, by segment id (its motion leaves the stage, ...): a sign on
         # the block and lines in its tooltip. Set by whoever checks (the stage controls).
         self.block_warnings: dict[str, tuple[str, ...]] = {}
+        # Drawn for the seam and sampling controls (timeline_marks): seam scores at the seams,
+        # a badge on a block whose segment has its own sampling, and a seam's context menu.
+        self.seam_scores: list = []
+        self.block_badges: dict[str, str] = {}
+        self.seam_menu_actions = None  # callable(SeamScore) -> list[QAction]
         self._drag = _DragState()
         self._prompt_edit: QLineEdit | None = None
         self._prompt_index = -1
@@ -267,6 +273,12 @@ class TimelineView(QWidget):
             self.open_prompt_editor(index)
 
     def contextMenuEvent(self, event) -> None:
+        seam = timeline_marks.seam_at(self, QPointF(event.pos()))
+        if seam is not None and self.seam_menu_actions is not None:
+            menu = QMenu(self)
+            menu.addActions(self.seam_menu_actions(seam))
+            menu.exec(event.globalPos())
+            return
         index = self.block_at(QPointF(event.pos()))
         if index is not None and index not in self.selection.indices:
             self.selection.select(index)  # inside a range the menu acts on the range
@@ -453,6 +465,7 @@ class TimelineView(QWidget):
             x = self.x_of(0) if gap == 0 else self.block_rect(gap - 1).right()
             painter.setPen(QPen(QColor(255, 255, 255), 3))
             painter.drawLine(QPointF(x, BLOCK_TOP - 2), QPointF(x, BLOCK_TOP + BLOCK_HEIGHT + 2))
+        timeline_marks.paint_seams(self, painter)
         self._paint_playhead(painter)
         painter.end()
 
@@ -516,6 +529,8 @@ class TimelineView(QWidget):
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, details)
         if segment.locked:
             self._paint_lock(painter, QPointF(rect.right() - 14, rect.bottom() - 20))
+        if self.block_badges.get(segment.id):
+            timeline_marks.paint_badge(painter, rect, self.block_badges[segment.id])
 
     # ----- block labels that stay readable however narrow the block
     def label_font(self) -> QFont:
@@ -594,10 +609,16 @@ class TimelineView(QWidget):
         segment = self.editor.timeline[index]
         lines = [f"{index + 1}. {segment.prompt}", self.block_details(index)]
         lines += [f"⚠ {warning}" for warning in self.block_warnings.get(segment.id, ())]
+        if self.block_badges.get(segment.id):
+            lines.append(f"Own sampling: {self.block_badges[segment.id]}")
         return "\n".join(lines)
 
     def event(self, event) -> bool:
         if event.type() == QEvent.Type.ToolTip:
+            seam = timeline_marks.seam_at(self, QPointF(event.pos()))
+            if seam is not None:
+                QToolTip.showText(event.globalPos(), seam.describe(), self)
+                return True
             index = self.block_at(QPointF(event.pos()))
             if index is None:
                 QToolTip.hideText()

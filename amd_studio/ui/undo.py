@@ -157,6 +157,14 @@ class TimelineEditor:
     def set_audio(self, path: str | None) -> None:
         self._edit("Set song" if path else "Remove song", lambda: self.timeline.set_audio(path))
 
+    def set_sampling(self, choice) -> None:
+        """The project's sampling steps, guidance and sampler (an amd_core SamplingChoice)."""
+        self._edit("Set project sampling", lambda: self.timeline.set_sampling(choice), ("sampling",))
+
+    def set_segment_sampling(self, index: int, choice) -> None:
+        key = ("sampling", self.timeline[index].id)
+        self._edit("Set segment sampling", lambda: self.timeline.set_segment_sampling(index, choice), key)
+
     def select_take(self, index: int, take_index: int) -> None:
         """Use another take; the segment's seed becomes the take's, so regenerating remakes it."""
 
@@ -175,6 +183,16 @@ class TimelineEditor:
             if take.seed != self.timeline[index].seed:
                 self.timeline.update(index, lambda segment: segment.replace(seed=take.seed))
             self.timeline.add_take(index, take)
+
+        self._edit(text, change)
+
+    def add_inbetween_take(self, index: int, take: Take, text: str = "Regenerate in-between") -> None:
+        """A new active take made to end where the next segment begins: the next stays as it is."""
+
+        def change() -> None:
+            if take.seed != self.timeline[index].seed:
+                self.timeline.update(index, lambda segment: segment.replace(seed=take.seed))
+            self.timeline.add_inbetween_take(index, take)
 
         self._edit(text, change)
 

@@ -151,8 +151,7 @@ class GenerationWorker(QObject):
     def _generate(self, generator, step, previous, prefix) -> SegmentResult | None:
         frames = step.request.frames
         self.segment_started.emit(step.segment_id, frames or 0)
-        # everything before it places the segment on the stage, for its mark or path
-        stream = generator.generate_segment(step.request, previous, step.index, before=prefix[:, :4])
+        stream = segment_stream(generator, step, previous, prefix)
         try:
             with self._holder.use:
                 return self._consume(stream, step, prefix)
@@ -175,6 +174,17 @@ class GenerationWorker(QObject):
                 self.segment_finished.emit(step.segment_id, item)
                 return item
         return None
+
+
+def segment_stream(generator, step, previous: SegmentResult | None, prefix: np.ndarray):
+    """The generator's stream for one plan step: an in-between when the step holds the next
+    segment (`step.end`), else a plain segment. Everything before it (`prefix`) places the
+    segment on the stage, for its mark or path."""
+    if step.end is not None:
+        from amd_core.generation.inbetween import generate_inbetween
+
+        return generate_inbetween(generator, step.request, previous, step.end, step.index, before=prefix[:, :4])
+    return generator.generate_segment(step.request, previous, step.index, before=prefix[:, :4])
 
 
 @dataclass(frozen=True)

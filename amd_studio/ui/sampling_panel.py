@@ -1,0 +1,149 @@
+"""The inspector's sampling panel: steps, guidance weight and sampler for the project and the segment.
+
+Each box shows what generation will use. Its lowest entry is "inherited": the model's own
+setting for the project (the loaded checkpoint's stored diffusion settings), the project's
+for a segment, named with its value ("model's (50)"). Every change is an undoable edit of the
+document, which stales the segments whose settings change.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QPushButton,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from amd_core.errors import AmdError
+from amd_core.generation.sampling_choice import MAX_GUIDANCE, MAX_STEPS, SAMPLER_LABELS, SamplingChoice
+from amd_studio.ui.undo import TimelineEditor
+
+INHERITED_GUIDANCE = -0.5  # the guidance box's "inherited" entry sits below every real weight
+
+
+class SamplingFields(QWidget):
+    """Steps, guidance and sampler boxes editing one SamplingChoice (None: inherited)."""
+
+    def __init__(self, name: str, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.steps = QSpinBox()
+        self.steps.setObjectName(f"{name}Steps")
+        self.steps.setRange(0, MAX_STEPS)
+        self.steps.setKeyboardTracking(False)
+        self.steps.setToolTip("Denoising steps per segment: fewer are faster, more follow the model more closely")
+        self.guidance = QDoubleSpinBox()
+        self.guidance.setObjectName(f"{name}Guidance")
+        self.guidance.setRange(INHERITED_GUIDANCE, MAX_GUIDANCE)
+        self.guidance.setSingleStep(0.5)
+        self.guidance.setDecimals(2)
+        self.guidance.setKeyboardTracking(False)
+        self.guidance.setToolTip("Classifier-free guidance weight: higher follows the prompt harder (the paper: 2.5)")
+        self.sampler = QComboBox()
+        self.sampler.setObjectName(f"{name}Sampler")
+        self.sampler.addItem("", None)
+        for key, label in SAMPLER_LABELS.items():
+            self.sampler.addItem(label, key)
+        form = QFormLayout(self)
+        form.setContentsMargins(0, 0, 0, 0)
+        form.addRow("Steps", self.steps)
+        form.addRow("Guidance", self.guidance)
+        form.addRow("Sampler", self.sampler)
+
+    def show_choice(self, choice: SamplingChoice, inherited: dict, source: str) -> None:
+        """Show `choice`, its unset fields as `source`'s `inherited` values."""
+        def named(value) -> str:
+            return f"{source} ({value})" if value is not None else source
+
+        self.steps.setSpecialValueText(named(inherited.get("steps")))
+        self.steps.setValue(choice.steps or 0)
+        guidance = inherited.get("guidance")
+        self.guidance.setSpecialValueText(named(None if guidance is None else f"{guidance:g}"))
+        self.guidance.setValue(INHERITED_GUIDANCE if choice.guidance is None else choice.guidance)
+        sampler = inherited.get("sampler")
+        self.sampler.setItemText(0, named(SAMPLER_LABELS[sampler].split(" (")[0] if sampler else None))
+        self.sampler.setCurrentIndex(self.sampler.findData(choice.sampler) if choice.sampler else 0)
+
+    def choice(self) -> SamplingChoice:
+        steps = self.steps.value() or None
+        guidance = self.guidance.value()
+        return SamplingChoice(steps=steps, guidance=None if guidance < 0 else guidance,
+                              sampler=self.sampler.currentData())
+
+    def connect_changes(self, slot) -> None:
+        self.steps.valueChanged.connect(slot)
+        self.guidance.valueChanged.connect(slot)
+        self.sampler.currentIndexChanged.connect(slot)
+
+
+class SamplingPanel(QWidget):
+    """The project's and the selected segment's sampling, in the inspector."""
+
+    def __init__(self, editor: TimelineEditor, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.editor = editor
+        self.index: int | None = None
+        self.model_defaults: dict = {}  # the loaded model's steps, guidance and sampler
+        self._updating = False
+        self.project = SamplingFields("project")
+        self.segment = SamplingFields("segment")
+        self.use_project = QPushButton("Use the project's")
+        self.use_project.setToolTip("Drop this segment's own sampling settings")
+        self.use_project.clicked.connect(lambda: self._set_segment(SamplingChoice()))
+        self.use_model = QPushButton("Use the model's")
+        self.use_model.setToolTip("Sample as the model's checkpoint says it was measured best")
+        self.use_model.clicked.connect(lambda: self._set_project(SamplingChoice()))
+        project_box = QGroupBox("Sampling: project")
+        column = QVBoxLayout(project_box)
+        column.addWidget(self.project)
+        column.addWidget(self.use_model)
+        self.segment_box = QGroupBox("Sampling: this segment")
+        column = QVBoxLayout(self.segment_box)
+        column.addWidget(self.segment)
+        column.addWidget(self.use_project)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.segment_box)
+        layout.addWidget(project_box)
+        self.project.connect_changes(lambda *_: self._set_project(self.project.choice()))
+        self.segment.connect_changes(lambda *_: self._set_segment(self.segment.choice()))
+
+    def show_segment(self, index: int | None) -> None:
+        timeline = self.editor.timeline
+        self.index = index if index is not None and 0 <= index < len(timeline) else None
+        project = timeline.settings.sampling
+        self._updating = True
+        try:
+            self.project.show_choice(project, self.model_defaults, "model's")
+            inherited = {**self.model_defaults, **project.to_json()}
+            segment = timeline[self.index].sampling if self.index is not None else SamplingChoice()
+            self.segment.show_choice(segment, inherited, "project's")
+            self.segment_box.setEnabled(self.index is not None)
+            self.segment_box.setTitle("Sampling: this segment" if self.index is None
+                                      else f"Sampling: segment {self.index + 1}")
+            self.use_project.setEnabled(not segment.empty)
+            self.use_model.setEnabled(not project.empty)
+        finally:
+            self._updating = False
+
+    def _set_project(self, choice: SamplingChoice) -> None:
+        if self._updating:
+            return
+        self._apply(lambda: self.editor.set_sampling(choice))
+
+    def _set_segment(self, choice: SamplingChoice) -> None:
+        if self._updating or self.index is None:
+            return
+        index = self.index
+        self._apply(lambda: self.editor.set_segment_sampling(index, choice))
+
+    def _apply(self, edit) -> None:
+        try:
+            edit()
+        except AmdError as error:
+            self.window().statusBar().showMessage(f"Sampling not changed: {error}", 6000)
+        self.show_segment(self.index)
