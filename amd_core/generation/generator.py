@@ -308,7 +308,8 @@ class Generator:
         if before is None:
             before = previous.features[:, :4] if previous is not None else np.zeros((0, 4))
         path = smooth_path(request.path) if request.path is not None else None
-        return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path)
+        return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path,
+                            pace_steps=max(2, round(0.1 * self.steps)))
 
     def _sample_with_prefix(self, request: SegmentRequest, frames: int, previous: SegmentResult,
                             index: int, correction=None) -> Iterator[Progress | np.ndarray]:

@@ -13,8 +13,14 @@ root channels, after everything that came before it in the timeline, and re-plan
 The re-planned root is written back into the root channels (angular velocity, planar velocity
 in the root's frame), so the network's next step re-draws the body around it and the last
 estimate ends on the mark. Nothing changes over the first `FADE_IN_FRAMES`, so the seam with
-the previous segment is left alone. A mark farther than the segment can travel at
-`MAX_SPEED` is replaced by the reachable point on the way to it, and the result says so.
+the previous segment is left alone.
+
+How far a segment may be pulled follows the prompt's own pace: the first `pace_steps`
+estimates are left unguided, and the last of them says how fast the prompt travels by itself,
+and the guidance may ask at most `PACE_MARGIN` times that (at most `MAX_SPEED`), or, for a
+prompt that stands (under `STANDING_PACE`), `STANDING_SPEED`. A wave pulled 4 m would slide its planted feet across the floor; a walk may
+stride out. A mark farther than that is replaced by the reachable point on the way to it,
+and the result says so.
 """
 
 from __future__ import annotations
@@ -33,6 +39,10 @@ from amd_core.stage import Mark
 
 from amd_core.motion_format import FPS
 MAX_SPEED = 3.0          # m/s, a brisk run: farther marks are clipped to what this reaches
+PACE_MARGIN = 2.0        # times the prompt's own pace the guidance may ask for
+PACE_SMOOTHING = 6.0     # frames (Gaussian sigma) the first estimate's path is smoothed over
+STANDING_PACE = 0.35     # m/s below which a prompt's own motion is standing, not travelling
+STANDING_SPEED = 0.12    # m/s a standing prompt may drift (a step or two over a segment)
 FADE_IN_FRAMES = 10      # frames at the start of a segment the guidance never moves
 TRAVELLING = 0.02        # metres per frame (0.4 m/s) from which the body fully turns with its path
 TURN_SMOOTHING = 3.0     # frames (Gaussian sigma) over which heading changes are smoothed
@@ -62,7 +72,7 @@ class RootGuidance:
     """Re-plans the root channels of x0 estimates (normalised, (1, F, 263)) toward a mark or along a path."""
 
     def __init__(self, before: np.ndarray, normalizer: Normalizer, frames: int,
-                 mark: Mark | None = None, path: np.ndarray | None = None):
+                 mark: Mark | None = None, path: np.ndarray | None = None, pace_steps: int = 1):
         if mark is None and path is None:
             raise InvalidInputError("root guidance needs a mark or a path")
         if frames <= FADE_IN_FRAMES + 2:
@@ -74,8 +84,15 @@ class RootGuidance:
         self.mark = mark
         self.start = self._start()
         self.path = None if path is None else self._path_from_start(np.asarray(path, dtype=np.float64))
-        end = self.path[-1] if self.path is not None else np.array([mark.x, mark.z], dtype=np.float64)
-        self.goal, self.reachable = self._reachable(end)
+        self.end = self.path[-1] if self.path is not None else np.array([mark.x, mark.z], dtype=np.float64)
+        self.full_path = self.path
+        self.own_speed: float | None = None
+        # The estimates from the noisiest steps blur the root into jitter and overstate the
+        # speed 2-4x; by a tenth of the steps it is within ~1.5x of the finished motion's.
+        self.pace_steps = max(int(pace_steps), 1)
+        self.calls = 0
+        self.speed_limit = MAX_SPEED
+        self.goal, self.reachable = self._reachable(self.end)
 
     # -- the segment's place on the floor ----------------------------------------------------
 
@@ -94,7 +111,7 @@ class RootGuidance:
         return np.stack([np.interp(np.linspace(0, lengths[-1], 200), lengths, path[:, i]) for i in range(2)], -1)
 
     def _reachable(self, end: np.ndarray) -> tuple[np.ndarray, bool]:
-        reach = MAX_SPEED * (self.frames - FADE_IN_FRAMES) / FPS
+        reach = self.speed_limit * (self.frames - FADE_IN_FRAMES) / FPS
         if self.path is not None:
             length = float(np.linalg.norm(np.diff(self.path, axis=0), axis=-1).sum())
             if length > reach:  # only the part of the path the segment can cover
@@ -168,9 +185,29 @@ class RootGuidance:
 
     # -- the sampler's hooks ----------------------------------------------------------------------
 
+    def learn_pace(self, root: np.ndarray) -> None:
+        """Sets the speed limit from the unguided estimate's root channels (F, 4), denormalised."""
+        position, _ = self.trajectory(root)
+        # An estimate from pure noise jitters frame to frame: its raw path length would count
+        # the jitter as travel, so the path is smoothed over a step's time first.
+        position = gaussian_filter1d(position, PACE_SMOOTHING, axis=0, mode="nearest")
+        travelled = float(np.linalg.norm(np.diff(position, axis=0), axis=-1).sum())
+        self.own_speed = travelled * FPS / max(len(root) - 1, 1)
+        if self.own_speed < STANDING_PACE:  # a gesture, a bow: it may shift a step, not travel
+            self.speed_limit = STANDING_SPEED
+        else:
+            self.speed_limit = float(np.clip(PACE_MARGIN * self.own_speed, STANDING_SPEED, MAX_SPEED))
+        self.path = self.full_path
+        self.goal, self.reachable = self._reachable(self.end)
+
     def correct(self, x0: torch.Tensor) -> torch.Tensor:
         """x0 (1, F, 263) normalised, with its root channels re-planned."""
         root = x0[0, :, :4].double().cpu().numpy() * self.std + self.mean
+        self.calls += 1
+        if self.calls <= self.pace_steps:  # the model's own estimates, unguided, say its pace
+            self.learn_pace(root)
+            if self.calls < self.pace_steps:
+                return x0
         corrected = x0.clone()
         corrected[0, :, :4] = torch.from_numpy((self.replan(root) - self.mean) / self.std).to(x0)
         return corrected
@@ -192,8 +229,24 @@ class RootGuidance:
         if self.path is not None:
             distance = np.linalg.norm(position[:, None, :] - self.path[None, :, :], axis=-1).min(axis=1)
             result["path_deviation"] = float(distance.mean())
+        if self.own_speed is not None:
+            result["own_speed"] = self.own_speed
         if not self.reachable:
-            result["message"] = (f"the mark is {np.linalg.norm(target - self.start):.1f} m away, farther than "
-                                 f"{MAX_SPEED:g} m/s reaches in {self.frames / FPS:.1f} s: the segment goes as far "
-                                 "as it can toward it; lengthen the segment or move the mark")
+            if self.path is not None:
+                away = f"the path is {self._length(self.full_path):.1f} m long"
+            else:
+                away = f"the mark is {np.linalg.norm(target - self.start):.1f} m away"
+            if self.speed_limit < MAX_SPEED:
+                pace = (f"this prompt travels about {self.own_speed:.1f} m/s by itself, and pulled faster than "
+                        f"{self.speed_limit:.1f} m/s its feet would slide; ")
+                advice = "write a travelling prompt (a walk, a run), lengthen the segment or move the mark"
+            else:
+                pace = ""
+                advice = "lengthen the segment or move the mark"
+            result["message"] = (f"{away}, farther than {self.speed_limit:.1f} m/s reaches in {self.frames / FPS:.1f} s: "
+                                 f"{pace}the segment goes as far as it can toward it; {advice}")
         return result
+
+    @staticmethod
+    def _length(path: np.ndarray) -> float:
+        return float(np.linalg.norm(np.diff(path, axis=0), axis=-1).sum())

@@ -83,7 +83,24 @@ def test_an_unreachable_mark_is_reported_and_approached(default_checkpoint):
     stage = result.extra["stage"]
     assert not stage["reachable"] and "farther than" in stage["message"]
     end = stitch([result]).joints[-1, 0, [0, 2]]
-    assert 3.5 < end[1] < 10.0  # as far as 3 m/s takes it in 2 s, toward the mark
+    own = stage["own_speed"]
+    assert 0.6 < own < 3.0  # a walk's pace, not a standing one's
+    # As far as the walk may stride out (twice its own pace) in the guided frames, toward the mark.
+    assert 1.5 * own < end[1] < 10.0 and abs(end[0]) < 0.5
+
+
+def test_a_standing_prompt_is_not_dragged_to_a_distant_mark(default_checkpoint):
+    """A wave pulled 4 m across the floor would slide on planted feet: it stays near its place and says why."""
+    generator = Generator.from_checkpoint(default_checkpoint, steps=10)
+    request = SegmentRequest("a person waves the right hand", 100, 2, mark=Mark(3.0, 3.0))
+    result = [r for r in generator.generate_segment(request) if isinstance(r, SegmentResult)][0]
+    stage = result.extra["stage"]
+    assert not stage["reachable"] and stage["own_speed"] < 0.3
+    assert "travelling prompt" in stage["message"] and "feet would slide" in stage["message"]
+    root = stitch([result]).joints[:, 0, [0, 2]]
+    travelled = np.linalg.norm(root[-1] - root[0])
+    assert 0.2 < travelled < 1.0  # a step or two toward the mark, not 4 m
+    assert np.dot(root[-1] - root[0], [1, 1]) > 0  # and toward it
 
 
 def test_amd_generate_to_marks(tmp_path, capsys):
