@@ -109,7 +109,8 @@ def timeline_to_json(timeline: Timeline, extra: dict[str, Any] | None = None) ->
     document: dict[str, Any] = {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
-        "settings": {"fps": settings.fps, "audio": settings.audio, "foot_lock": settings.foot_lock,
+        "settings": {"fps": settings.fps, "audio": settings.audio, "audio_offset": settings.audio_offset,
+                     "foot_lock": settings.foot_lock,
                      "stage": settings.stage.to_json(), "sampling": settings.sampling.to_json()},
         "checkpoint": {"name": settings.model, "hash": settings.model_hash},
         "segments": [segment_to_json(segment) for segment in timeline.segments],
@@ -319,6 +320,12 @@ def _sampling(reader: _Reader, raw: dict, where: str) -> SamplingChoice:
         raise reader.fail(f"{where}: {error}") from None
 
 
+def _finite(reader: _Reader, value: float, where: str) -> float:
+    if not np.isfinite(value):
+        raise reader.fail(f"{where} should be a finite number of seconds, got {value!r}")
+    return float(value)
+
+
 def _stage(reader: _Reader, raw: dict | None) -> Stage:
     if raw is None:
         return Stage()
@@ -354,6 +361,8 @@ def timeline_from_json(document: Any, path: Path, notes: list[str] | None = None
         model=reader.get(checkpoint, "name", str, "checkpoint", default=Settings().model),
         model_hash=reader.get(checkpoint, "hash", str, "checkpoint", default=""),
         audio=reader.get(settings_raw, "audio", (str, type(None)), "settings", default=None),
+        audio_offset=_finite(reader, reader.get(settings_raw, "audio_offset", (int, float), "settings", default=0.0),
+                             "settings.audio_offset"),
         foot_lock=reader.get(settings_raw, "foot_lock", bool, "settings", default=True),
         stage=_stage(reader, reader.get(settings_raw, "stage", (dict, type(None)), "settings", default=None)),
         sampling=_sampling(reader, reader.get(settings_raw, "sampling", dict, "settings", default={}),

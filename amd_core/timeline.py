@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import time
 import uuid
 from collections.abc import Callable, Sequence
@@ -189,6 +190,8 @@ class Settings:
     model_hash: str = ""
     # The audio track: path of the song that starts with the timeline (None: no song).
     audio: str | None = None
+    # Where the song starts on the timeline, seconds (negative: its first seconds are cut off).
+    audio_offset: float = 0.0
     # Feet pinned while they touch the floor, in the viewport and in every export.
     foot_lock: bool = True
     # The stage the piece is blocked on (size, place); marks and paths are drawn on it.
@@ -573,6 +576,22 @@ class Timeline:
         if path == self._settings.audio:
             return
         self._settings = dataclasses.replace(self._settings, audio=path)
+        following = [i for i, s in enumerate(self._segments) if s.follow_music]
+        if following:
+            segments = list(self._segments)
+            for i in following:
+                segments[i] = _invalidated(segments[i])
+            self._set_segments(mark_stale_after(segments, following[0]), following[0])
+        self.settings_changed.emit()
+        self.changed.emit()
+
+    def set_audio_offset(self, seconds: float) -> None:
+        """Place the song to start `seconds` into the timeline; segments following music go stale."""
+        if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not math.isfinite(seconds):
+            raise InvalidInputError(f"the song's offset must be a number of seconds, got {seconds!r}")
+        if float(seconds) == self._settings.audio_offset:
+            return
+        self._settings = dataclasses.replace(self._settings, audio_offset=float(seconds))
         following = [i for i, s in enumerate(self._segments) if s.follow_music]
         if following:
             segments = list(self._segments)

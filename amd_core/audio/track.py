@@ -5,8 +5,8 @@
     track.beats_between(120, 220)                      # beat frames inside that segment
     lows, highs = track.envelope(bins=800)             # min/max per bin, for a waveform lane
 
-Frame k of the timeline is k / fps seconds into the song (the song starts with the
-timeline). Everything here is plain numpy: the studio draws and plays it, the generator
+Frame k here is k / fps seconds into the song; where the song starts on the timeline (its
+offset on the audio lane, `Settings.audio_offset`) is the caller's to add. Everything here is plain numpy: the studio draws and plays it, the generator
 takes its features.
 """
 
@@ -64,6 +64,11 @@ class SongAnalysis:
 
     def features_for(self, start_frame: int, frames: int) -> np.ndarray:
         """(frames, 438) music features under frames start..start+frames of the timeline."""
+        if start_frame < 0:
+            raise InvalidInputError(
+                f"a segment at frames {start_frame}..{start_frame + frames} of the song starts "
+                f"{-start_frame / self.fps:.1f} s before the song does: move the song earlier on the audio lane "
+                "(Shift+drag it) or turn 'follow music' off for that segment")
         if not self.covers(start_frame, frames):
             raise InvalidInputError(
                 f"the song is {self.seconds:.1f} s long ({self.frames} frames); a segment at frames "

@@ -2,11 +2,14 @@
 
     amd generate "a person walks forward" "a person waves" --out take.bvh
     amd generate "p1" "p2" --frames 80 auto --seed 3 --steps 50 --mode fill --out take.npy
-    amd generate --music song.mp3 --start 30 --seconds 20 --model dance --out dance.bvh
+    amd generate --music song.mp3 --start 30 --seconds 20 --out dance.bvh
     amd generate "a person dances happily" --music song.wav --model dance --out dance.npy
 
 With --music the song's excerpt is cut into segments of about 6 s, each conditioned on the
-music under it (and on the prompts, when given: one for all or one per segment).
+music under it (and on the prompts, when given: one for all or one per segment), with the
+motion's beats steered onto the song's (--no-beat-guidance: the model alone). A model
+trained without music (the default) gives way to the shipped music model, with a note.
+A .bvh, .glb or .fbx dance gets the excerpt as FILE.wav beside it, so a DCC lines them up.
 
 Outputs by suffix:
   .bvh      BVH of the --rig skeleton (default SMPL-22), metres unless --units, 20 fps unless --fps
@@ -66,7 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
-    parser.add_argument("--model", default="default", help="checkpoint name or folder (default: the embedded one)")
+    parser.add_argument("--model", default=None,
+                        help="checkpoint name or folder (default: the embedded one; with --music the music model)")
     parser.add_argument("--mode", choices=MODES, default="amd", help="AMD or one of the paper's compound baselines")
     parser.add_argument("--precision", choices=("auto", "fp32", "bf16"), default="auto",
                         help="sampling precision: auto takes bfloat16 where the hardware runs it natively "
@@ -87,6 +91,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--start", type=float, default=0.0, help="with --music: where the excerpt starts, seconds")
     parser.add_argument("--seconds", type=float, default=None,
                         help="with --music: the excerpt's length in seconds (default: to the end of the song)")
+    parser.add_argument("--beat-guidance", action=argparse.BooleanOptionalAction, default=None,
+                        help="with --music: steer the motion's beats onto the song's while sampling (default on)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=run)
 
@@ -120,6 +126,12 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
 
         export_motion(path, posed.motion, rig=getattr(args, "rig", "smpl"), fps=args.fps, units=args.units,
                       foot_lock=foot_lock, features=stitched.features)
+        song = getattr(args, "song_audio", None)
+        if song is not None:  # the excerpt danced to, frame 0 at second 0, for the DCC's timeline
+            from amd_core.export.audio import write_song_excerpt
+
+            wav = write_song_excerpt(path.with_suffix(".wav"), song, args.start, stitched.frames / 20)
+            print(f"wrote {wav}: the song's excerpt ({args.start:g} s on, {stitched.frames / 20:.1f} s)")
     elif suffix == ".npy":
         np.save(path, posed.joints().astype(np.float32))
         np.save(path.with_name(path.stem + "_features.npy"), stitched.features.astype(np.float32))
@@ -142,7 +154,9 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
                                     status=Status(SegmentState.DONE), takes=(take,),
                                     active_take=0, follow_music=music is not None, mark=mark))
         settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
-                            audio=str(Path(music).resolve()) if music is not None and not args.start else None,
+                            audio=str(Path(music).resolve()) if music is not None else None,
+                            # the excerpt from --start sits at frame 0: the song starts that much earlier
+                            audio_offset=-float(args.start) if music is not None else 0.0,
                             foot_lock=foot_lock)
         save_project(path, Timeline(segments, settings))
 
@@ -198,11 +212,21 @@ def run(args: argparse.Namespace) -> int:
 
         if args.mode != "amd":
             raise InvalidInputError(f"--music generates with the AMD model itself; drop --mode {args.mode}")
-        requests, dance = dance_requests(args.music, args.start, args.seconds, args.prompts or None, args.seed)
+        from amd_core.generation.music_model import model_for_music
+
+        args.model, note = model_for_music(args.model)
+        if note:
+            print(f"note: {note}")
+        from amd_core.audio.loading import load_audio
+
+        args.song_audio = load_audio(args.music)
+        requests, dance = dance_requests(args.song_audio, args.start, args.seconds, args.prompts or None, args.seed,
+                                         beat_guidance=args.beat_guidance)
         args.frames = [str(r.frames) for r in requests]
     elif not args.prompts:
         raise InvalidInputError("give at least one prompt, or a song with --music SONG")
     else:
+        args.model = args.model or "default"
         frames = parse_frames(args.frames, len(args.prompts))
         marks = parse_marks(args.to, len(args.prompts))
         if args.to is not None and args.mode != "amd":

@@ -2,7 +2,10 @@
 
 It shares the timeline view's frame axis (`frame_to_x` / `x_to_frame` of the view it is given),
 so a beat line sits exactly above the motion frame it falls on. A click or drag scrubs like
-the ruler does; dropping an audio file on the lane asks for it to become the song.
+the ruler does; Shift+drag (or a drag on the song's name strip at the top) slides the song along
+the timeline, so it starts at an offset (`song_moved`: the new start frame and a token that is
+the same for the whole drag, one undo step); dropping an audio file on the lane asks for it to
+become the song.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ DOWNBEAT_COLOUR = QColor(250, 220, 110, 230)
 PLAYHEAD_COLOUR = QColor(255, 255, 255)
 BACKGROUND = QColor(34, 34, 40)
 EMPTY_TEXT = "No song: drop an audio file here (WAV, FLAC, OGG, MP3)"
+HANDLE_HEIGHT = 18  # the name strip at the top: dragging it slides the song
 
 
 class AudioLane(QWidget):
@@ -32,6 +36,7 @@ class AudioLane(QWidget):
 
     seek_requested = Signal(float)
     song_dropped = Signal(str)
+    song_moved = Signal(float, object)  # the song's new start frame on the timeline, the drag's token
 
     def __init__(self, frame_to_x: Callable[[float], float], x_to_frame: Callable[[float], float],
                  parent: QWidget | None = None):
@@ -40,11 +45,14 @@ class AudioLane(QWidget):
         self._x_to_frame = x_to_frame
         self._song: SongAnalysis | None = None
         self._playhead = 0.0
+        self._start_frame = 0.0  # where the song starts on the timeline
+        self._drag: tuple[float, float, object] | None = None  # (press frame, start frame then, token)
         self._envelope: tuple[int, np.ndarray, np.ndarray] | None = None  # (bins, lows, highs)
         self.setAcceptDrops(True)
         self.setMinimumHeight(LANE_HEIGHT)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
-        self.setToolTip("The song: waveform and beats. Click to scrub; drop an audio file to replace it.")
+        self.setToolTip("The song: waveform and beats. Click to scrub; Shift+drag (or drag its name) to move "
+                        "the song along the timeline; drop an audio file to replace it.")
 
     def sizeHint(self) -> QSize:
         return QSize(600, LANE_HEIGHT)
@@ -58,6 +66,16 @@ class AudioLane(QWidget):
         self._envelope = None
         self.update()
 
+    @property
+    def start_frame(self) -> float:
+        return self._start_frame
+
+    def set_start_frame(self, frame: float) -> None:
+        """Where the song starts on the timeline (frames; negative: its beginning is before frame 0)."""
+        if frame != self._start_frame:
+            self._start_frame = float(frame)
+            self.update()
+
     def set_playhead(self, frame: float) -> None:
         if frame != self._playhead:
             self._playhead = float(frame)
@@ -68,7 +86,7 @@ class AudioLane(QWidget):
         """x of every beat line, left to right (what paintEvent draws)."""
         if self._song is None:
             return []
-        return [self._frame_to_x(float(b)) for b in self._song.beat_frames]
+        return [self._frame_to_x(float(b) + self._start_frame) for b in self._song.beat_frames]
 
     def _waveform(self, bins: int) -> tuple[np.ndarray, np.ndarray]:
         # Recomputed only when the lane's width in pixels changes.
@@ -79,12 +97,30 @@ class AudioLane(QWidget):
 
     # ----- input
     def mousePressEvent(self, event: QMouseEvent) -> None:
-        if event.button() == Qt.MouseButton.LeftButton:
-            self.seek_requested.emit(max(0.0, self._x_to_frame(event.position().x())))
+        if event.button() != Qt.MouseButton.LeftButton:
+            return
+        moving = (event.modifiers() & Qt.KeyboardModifier.ShiftModifier) or event.position().y() < HANDLE_HEIGHT
+        if self._song is not None and moving:
+            self._drag = (self._x_to_frame(event.position().x()), self._start_frame, object())
+            self.setCursor(Qt.CursorShape.SizeHorCursor)
+            return
+        self.seek_requested.emit(max(0.0, self._x_to_frame(event.position().x())))
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
-        if event.buttons() & Qt.MouseButton.LeftButton:
-            self.seek_requested.emit(max(0.0, self._x_to_frame(event.position().x())))
+        if not event.buttons() & Qt.MouseButton.LeftButton:
+            return
+        if self._drag is not None:
+            pressed, start, token = self._drag
+            moved = round(start + self._x_to_frame(event.position().x()) - pressed)
+            if moved != self._start_frame:
+                self.song_moved.emit(float(moved), token)
+            return
+        self.seek_requested.emit(max(0.0, self._x_to_frame(event.position().x())))
+
+    def mouseReleaseEvent(self, event: QMouseEvent) -> None:
+        if self._drag is not None and event.button() == Qt.MouseButton.LeftButton:
+            self._drag = None
+            self.unsetCursor()
 
     @staticmethod
     def _audio_path(event) -> str | None:
@@ -115,8 +151,8 @@ class AudioLane(QWidget):
             painter.end()
             return
         middle, half = self.height() / 2.0, self.height() / 2.0 - 4
-        x0 = self._frame_to_x(0.0)
-        x1 = self._frame_to_x(float(self._song.frames))
+        x0 = self._frame_to_x(self._start_frame)
+        x1 = self._frame_to_x(self._start_frame + float(self._song.frames))
         bins = max(1, int(x1 - x0))
         lows, highs = self._waveform(bins)
         painter.setPen(QPen(WAVE_COLOUR, 1))
@@ -130,8 +166,9 @@ class AudioLane(QWidget):
             painter.drawLine(QPointF(x, 2), QPointF(x, self.height() - 2))
         painter.setPen(QColor(210, 210, 220))
         name = Path(self._song.path).name if self._song.path else "song"
+        offset = f"  starts at {self._start_frame / self._song.fps:+.2f} s" if self._start_frame else ""
         painter.drawText(QRectF(6, 2, self.width() - 12, 16), Qt.AlignmentFlag.AlignLeft,
-                         f"{name}  {self._song.tempo_bpm:.0f} bpm  {len(self._song.beat_frames)} beats")
+                         f"{name}  {self._song.tempo_bpm:.0f} bpm  {len(self._song.beat_frames)} beats{offset}")
         x = self._frame_to_x(self._playhead)
         painter.setPen(QPen(PLAYHEAD_COLOUR, 2))
         painter.drawLine(QPointF(x, 0), QPointF(x, self.height()))

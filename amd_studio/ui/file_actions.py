@@ -350,17 +350,33 @@ class FileActions:
         try:
             if foot_lock is None:
                 foot_lock = self.window.editor.timeline.settings.foot_lock
-            _, features = self._frames(selected)
+            frames, features = self._frames(selected)
             motion = self._rigid_frames(selected, foot_lock)
             result = export_motion(path, motion, rig=rig, fps=fps, units=units, foot_lock=foot_lock,
                                    features=features)
         except (AmdError, OSError) as error:
             self.window.report_error("Export motion", error)
             return None
-        written = ", ".join(p.name for p in (result.path, *result.extra))
+        song = self._export_song(path, frames) if result.format != ".npy" else None
+        written = ", ".join(p.name for p in (result.path, *result.extra, *([song] if song else [])))
         self.window.statusBar().showMessage(
             f"Exported {result.frames} frames ({get_profile(result.rig).title}) to {written}", 5000)
         return result.path
+
+    def _export_song(self, path: Path, frames: np.ndarray) -> Path | None:
+        """The song under the exported frames as PATH.wav (frame 0 of the file at second 0), if there is one."""
+        from amd_core.export.audio import write_song_excerpt
+
+        song = getattr(getattr(self.window, "music", None), "song", None)
+        if song is None or len(frames) == 0:
+            return None
+        settings = self.window.editor.timeline.settings
+        start = int(frames[0]) / settings.fps - settings.audio_offset  # seconds into the song
+        try:
+            return write_song_excerpt(path.with_suffix(".wav"), song.audio, start, len(frames) / settings.fps)
+        except (AmdError, OSError) as error:
+            self.window.report_error("Export the song", error)
+            return None
 
     def export_npy_dialog(self) -> None:
         self._motion_frames(False)

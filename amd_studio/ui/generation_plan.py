@@ -56,12 +56,13 @@ def held_result(segment: Segment, index: int) -> SegmentResult:
 
 
 def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | None = None,
-                project: SamplingChoice = SamplingChoice()) -> SegmentRequest:
+                project: SamplingChoice = SamplingChoice(), beats: tuple[int, ...] | None = None) -> SegmentRequest:
     """What the generator is asked for segment `segment`: its prompt, length, seed, music, its
     end mark and floor path (a path of one point is not a path yet: it is left out), and its
     sampling (its own over the `project`'s; the model's own where neither chooses)."""
     return SegmentRequest(segment.prompt, segment.frames if music is None else None,
                           segment.seed if seed is None else seed, music=music,
+                          beats=beats if music is not None else None,
                           mark=segment.mark, path=segment_path(segment), sampling=segment.sampling.over(project))
 
 
@@ -83,8 +84,22 @@ def music_for(timeline: Timeline, index: int, song) -> np.ndarray | None:
         raise InvalidInputError(
             f"segment {index + 1} follows the music, but the timeline has no song: add one to the audio lane "
             "or turn 'follow music' off")
-    start = timeline.start_frames()[index]
+    start = timeline.start_frames()[index] - song_start_frame(timeline)
     return song.features_for(start, segment.frames or segment.display_frames)
+
+
+def song_start_frame(timeline: Timeline) -> int:
+    """The timeline frame the song starts at (the audio lane's offset)."""
+    return int(round(timeline.settings.audio_offset * timeline.settings.fps))
+
+
+def beats_for(timeline: Timeline, index: int, song) -> tuple[int, ...] | None:
+    """The song's beats under segment `index` (from its first frame) when it follows the music."""
+    segment = timeline[index]
+    if not segment.follow_music or song is None:
+        return None
+    start = timeline.start_frames()[index] - song_start_frame(timeline)
+    return tuple(int(b) for b in song.beats_between(start, start + (segment.frames or segment.display_frames)))
 
 
 def plan_generation(
@@ -116,7 +131,7 @@ def plan_generation(
         if index in wanted:
             steps.append(PlanStep(index, segment.id,
                                   request_for(segment, seeds.get(index), music_for(timeline, index, song),
-                                              timeline.settings.sampling)))
+                                              timeline.settings.sampling, beats_for(timeline, index, song))))
         elif segment.take is not None:
             steps.append(PlanStep(index, segment.id, None, held_result(segment, index)))
         else:

@@ -19,6 +19,7 @@ from amd_core.audio.track import SongAnalysis
 from amd_core.errors import AmdError
 from amd_studio.ui.audio_lane import AudioLane
 from amd_studio.ui.audio_player import AudioPlayer
+from amd_studio.ui.generation_plan import song_start_frame
 from amd_studio.ui.music_panel import MusicPanel
 from amd_studio.ui.worker import WorkerThread
 
@@ -59,6 +60,7 @@ class MusicControls(QObject):
         view.parentWidget().layout().addWidget(self.lane)
         self.player = AudioPlayer(self)
         self.panel = MusicPanel(window.editor)
+        self.panel.set_model(getattr(window, "model_name", "default"))
         window.inspector.layout().addWidget(self.panel)
         self.lane.show()  # children added to a window already on screen start hidden
         self.panel.show()
@@ -72,6 +74,7 @@ class MusicControls(QObject):
         menu.addAction("&Remove song", lambda: window.editor.set_audio(None))
 
         self.lane.song_dropped.connect(self.set_song_path)
+        self.lane.song_moved.connect(self._move_song)
         self.lane.seek_requested.connect(self._scrub)
         window.playback.position_changed.connect(self._on_position)
         window.playback.playing_changed.connect(self.player.follow_playing)
@@ -103,6 +106,7 @@ class MusicControls(QObject):
         if self.window.editor.timeline is not self._timeline:
             self.bind_timeline()
             return
+        self.lane.set_start_frame(song_start_frame(self._timeline))
         path = self._timeline.settings.audio
         if path != self._song_path:
             self._load(path)
@@ -152,4 +156,8 @@ class MusicControls(QObject):
 
     def _on_position(self, frame: float) -> None:
         self.lane.set_playhead(frame)
-        self.player.follow_position(frame)
+        self.player.follow_position(frame - self.lane.start_frame)
+
+    def _move_song(self, frame: float, token: object) -> None:
+        """The lane's drag: the song starts `frame` frames into the timeline (one undo step per drag)."""
+        self.window.editor.set_audio_offset(frame / self._timeline.settings.fps, merge=token)

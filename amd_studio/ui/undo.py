@@ -157,6 +157,11 @@ class TimelineEditor:
     def set_audio(self, path: str | None) -> None:
         self._edit("Set song" if path else "Remove song", lambda: self.timeline.set_audio(path))
 
+    def set_audio_offset(self, seconds: float, merge: object = None) -> None:
+        """Where the song starts on the timeline; edits passing the same `merge` token (one drag) are one undo step."""
+        key = None if merge is None else ("audio offset", merge)
+        self._edit("Move song", lambda: self.timeline.set_audio_offset(seconds), key)
+
     def set_sampling(self, choice) -> None:
         """The project's sampling steps, guidance and sampler (an amd_core SamplingChoice)."""
         self._edit("Set project sampling", lambda: self.timeline.set_sampling(choice), ("sampling",))
