@@ -42,6 +42,9 @@ FORMAT_NAME = "amdproj"
 # files instead of dropping their marks unseen.
 # 3: sampling steps, guidance and sampler chosen for the project (settings' "sampling") and per
 # segment (segments' "sampling"). Versions 1 and 2 read as ever (the model's own sampling).
+# A turned stage (settings' stage "rotation", degrees, with "front" naming the turn) is no new
+# version: a studio from before it refuses a "front" other than "+z" rather than show the stage
+# unturned, and an unturned stage is written as before.
 FORMAT_VERSION = 3
 SUFFIX = ".amdproj"
 # Queued/generating describe a running job, which a saved file cannot resume.
@@ -330,13 +333,14 @@ def _stage(reader: _Reader, raw: dict | None) -> Stage:
     if raw is None:
         return Stage()
     default = Stage()
-    values = _numbers(reader, raw, "settings.stage", (), ("width", "depth", "x", "z"))
+    fields = ("width", "depth", "x", "z", "rotation")
+    values = _numbers(reader, raw, "settings.stage", (), fields)
     front = reader.get(raw, "front", str, "settings.stage", default="+z")
-    if front != "+z":
-        raise reader.fail(f"settings.stage.front is {front!r}; this AMD Studio puts the front edge at \"+z\"")
+    if front != "+z" and not values["rotation"]:  # a turned stage's "front" only describes its rotation
+        raise reader.fail(f"settings.stage.front is {front!r}; this AMD Studio reads a front edge at \"+z\" "
+                          f"turned by settings.stage.rotation (degrees toward +x)")
     try:
-        return Stage(*(getattr(default, key) if values[key] is None else values[key]
-                       for key in ("width", "depth", "x", "z")))
+        return Stage(*(getattr(default, key) if values[key] is None else values[key] for key in fields))
     except InvalidInputError as error:
         raise reader.fail(f"settings.stage: {error}") from None
 

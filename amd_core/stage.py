@@ -75,57 +75,99 @@ def smooth_path(points: Sequence[Sequence[float]], samples: int = PATH_SAMPLES) 
     return np.stack([np.interp(np.linspace(0.0, arc[-1], samples), arc, dense[:, i]) for i in range(2)], axis=-1)
 
 
-DEFAULT_STAGE_WIDTH = 8.0   # metres across (along X)
-DEFAULT_STAGE_DEPTH = 6.0   # metres from the back to the front edge (along Z)
+def path_length(points: Sequence[Sequence[float]]) -> float:
+    """Metres along the smooth curve through floor points (K, 2); 0 under two distinct points."""
+    if len(points) < 2:
+        return 0.0
+    try:
+        curve = smooth_path(points)
+    except InvalidInputError:
+        return 0.0
+    return float(np.linalg.norm(np.diff(curve, axis=0), axis=-1).sum())
+
+
+DEFAULT_STAGE_WIDTH = 8.0   # metres across (along X, unturned)
+DEFAULT_STAGE_DEPTH = 6.0   # metres from the back to the front edge (along Z, unturned)
 
 
 @dataclass(frozen=True)
 class Stage:
-    """The floor a piece is blocked on: a rectangle `width` across (X) and `depth` deep (Z),
-    centred on (x, z), its front edge (downstage, toward the audience) on the +Z side: the side
-    the dancer faces where the timeline starts. By default centred where the timeline starts."""
+    """The floor a piece is blocked on: a rectangle `width` across and `depth` deep, centred on
+    (x, z), its front edge (downstage, toward the audience) facing `rotation` degrees about +Y:
+    0 toward +Z (the side the dancer faces where the timeline starts), 90 toward +X, the same
+    way marks' facings turn. By default centred where the timeline starts, unturned.
+
+    Its own frame ("across", "toward the front") is the world's (X, Z) turned by `rotation`;
+    marks and paths stay in the world's coordinates whichever way the stage is turned."""
 
     width: float = DEFAULT_STAGE_WIDTH
     depth: float = DEFAULT_STAGE_DEPTH
     x: float = 0.0
     z: float = 0.0
+    rotation: float = 0.0  # degrees, kept in (-180, 180]
 
     def __post_init__(self) -> None:
-        values = (self.width, self.depth, self.x, self.z)
+        values = (self.width, self.depth, self.x, self.z, self.rotation)
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values):
-            raise InvalidInputError(f"a stage needs finite numbers for its size and centre, got {self}")
+            raise InvalidInputError(f"a stage needs finite numbers for its size, centre and turn, got {self}")
         if not (0.5 <= self.width <= 200.0 and 0.5 <= self.depth <= 200.0):
             raise InvalidInputError(
                 f"a stage is 0.5 to 200 m wide and deep, got {self.width:g} x {self.depth:g} m")
         for name in ("width", "depth", "x", "z"):
             object.__setattr__(self, name, float(getattr(self, name)))
+        turn = math.remainder(float(self.rotation), 360.0)
+        object.__setattr__(self, "rotation", 180.0 if turn == -180.0 else turn + 0.0)  # +0.0: no -0.0
 
     @property
-    def front_z(self) -> float:
-        """Z of the front edge (downstage)."""
-        return self.z + self.depth / 2.0
+    def front_direction(self) -> np.ndarray:
+        """The floor direction (x, z) the front edge faces, toward the audience."""
+        turn = math.radians(self.rotation)
+        return np.array([math.sin(turn), math.cos(turn)])
+
+    @property
+    def across_direction(self) -> np.ndarray:
+        """The floor direction (x, z) of the stage's width: +X when unturned."""
+        turn = math.radians(self.rotation)
+        return np.array([math.cos(turn), -math.sin(turn)])
+
+    def front_centre(self) -> np.ndarray:
+        """(x, z) of the middle of the front edge (downstage centre)."""
+        return np.array([self.x, self.z]) + self.front_direction * (self.depth / 2.0)
+
+    def to_stage_frame(self, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+        """World floor points (N, 2) as (across, toward the front) metres from the stage's centre."""
+        offsets = np.asarray(points, dtype=np.float64).reshape(-1, 2) - [self.x, self.z]
+        return np.stack([offsets @ self.across_direction, offsets @ self.front_direction], axis=-1)
 
     def corners(self) -> np.ndarray:
-        """(4, 2) x/z corners, the front edge's two first: (+X, front), (-X, front), (-X, back), (+X, back)."""
+        """(4, 2) world x/z corners, the front edge's two first: (+across, front), (-across, front),
+        (-across, back), (+across, back); unturned, +across is +X and the front +Z."""
         hw, hd = self.width / 2.0, self.depth / 2.0
-        return np.array([[self.x + hw, self.z + hd], [self.x - hw, self.z + hd],
-                         [self.x - hw, self.z - hd], [self.x + hw, self.z - hd]])
+        local = np.array([[hw, hd], [-hw, hd], [-hw, -hd], [hw, -hd]])
+        return [self.x, self.z] + local[:, :1] * self.across_direction + local[:, 1:] * self.front_direction
 
     def distance_outside(self, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
         """How far (metres) each floor point (N, 2) lies outside the rectangle; 0 on or inside it."""
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        dx = np.maximum(np.abs(points[:, 0] - self.x) - self.width / 2.0, 0.0)
-        dz = np.maximum(np.abs(points[:, 1] - self.z) - self.depth / 2.0, 0.0)
+        local = self.to_stage_frame(points)
+        dx = np.maximum(np.abs(local[:, 0]) - self.width / 2.0, 0.0)
+        dz = np.maximum(np.abs(local[:, 1]) - self.depth / 2.0, 0.0)
         return np.hypot(dx, dz)
 
     def to_json(self) -> dict:
-        return {"width": self.width, "depth": self.depth, "x": self.x, "z": self.z, "front": "+z"}
+        result = {"width": self.width, "depth": self.depth, "x": self.x, "z": self.z, "front": "+z"}
+        if self.rotation:
+            # a studio from before turned stages refuses a front other than "+z" instead of
+            # showing this stage unturned (amd_core.project's versioning)
+            result["rotation"] = self.rotation
+            result["front"] = f"turned {self.rotation:g}° from +z toward +x"
+        return result
 
     @classmethod
     def from_json(cls, data: dict) -> "Stage":
         default = cls()
         return cls(float(data.get("width", default.width)), float(data.get("depth", default.depth)),
-                   float(data.get("x", default.x)), float(data.get("z", default.z)))
+                   float(data.get("x", default.x)), float(data.get("z", default.z)),
+                   float(data.get("rotation", default.rotation)))
 
 
 @dataclass(frozen=True)

@@ -130,7 +130,7 @@ def _arrow(centre, facing: float, start: float, length: float, half_width: float
 
 def stage_outline(stage: Stage) -> np.ndarray:
     """The stage's fill, edges (the front one wide and warm) and the arrows toward the audience."""
-    corners = stage.corners()  # front +X, front -X, back -X, back +X
+    corners = stage.corners()  # front +across, front -across, back -across, back +across
     parts = [_triangles(np.array([corners[0], corners[1], corners[2], corners[0], corners[2], corners[3]]),
                         LIFT_FILL, _rgba(FILL_COLOUR))]
     for a, b in ((corners[1], corners[2]), (corners[2], corners[3]), (corners[3], corners[0])):
@@ -138,10 +138,11 @@ def stage_outline(stage: Stage) -> np.ndarray:
     parts.append(_triangles(_quad_segment(corners[0], corners[1], FRONT_HALF_WIDTH), LIFT_EDGES,
                             _rgba(FRONT_COLOUR)))
     size = min(0.25, 0.06 * stage.width)
+    across, front = stage.across_direction, stage.front_direction
     for n in range(AUDIENCE_ARROWS):
-        x = stage.x + (n - (AUDIENCE_ARROWS - 1) / 2) * stage.width / (AUDIENCE_ARROWS + 1)
-        base = stage.front_z + FRONT_HALF_WIDTH + 0.12
-        parts.append(_triangles(np.array([[x - size, base], [x + size, base], [x, base + size]]),
+        base = (stage.front_centre() + front * (FRONT_HALF_WIDTH + 0.12)
+                + across * (n - (AUDIENCE_ARROWS - 1) / 2) * stage.width / (AUDIENCE_ARROWS + 1))
+        parts.append(_triangles(np.array([base - across * size, base + across * size, base + front * size]),
                                 LIFT_EDGES, _rgba(FRONT_COLOUR, 0.8)))
     return np.concatenate(parts)
 

@@ -30,7 +30,7 @@ def states(timeline: Timeline) -> list[SegmentState]:
 def test_the_default_stage_is_8_by_6_metres_centred_where_the_timeline_starts():
     stage = Timeline().settings.stage
     assert (stage.width, stage.depth, stage.x, stage.z) == (8.0, 6.0, 0.0, 0.0)
-    assert stage.front_z == 3.0  # the front edge is on the side the dancer faces at the start
+    assert stage.rotation == 0.0 and stage.front_centre().tolist() == [0.0, 3.0]  # the side the dancer faces
     corners = stage.corners()
     assert corners[:2, 1].tolist() == [3.0, 3.0] and sorted(corners[:, 0].tolist()) == [-4, -4, 4, 4]
     np.testing.assert_allclose(stage.distance_outside([[0, 0], [4, 3], [5, 0], [0, -4], [7, 7]]),
@@ -38,6 +38,27 @@ def test_the_default_stage_is_8_by_6_metres_centred_where_the_timeline_starts():
     for bad in ((0.1, 6), (8, math.inf), (8, -2)):
         with pytest.raises(InvalidInputError, match="stage"):
             Stage(*bad)
+
+
+def test_a_turned_stage_has_its_corners_and_edges_where_its_front_faces():
+    # 4 x 2 m centred on (1, -1), its front edge turned to face +x (90 degrees, the way a facing turns)
+    stage = Stage(4.0, 2.0, 1.0, -1.0, rotation=90.0)
+    np.testing.assert_allclose(stage.front_direction, [1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(stage.front_centre(), [2.0, -1.0], atol=1e-12)
+    # the front edge's two corners first: x = 2, from z = -3 to z = 1; the back edge at x = 0
+    np.testing.assert_allclose(stage.corners(), [[2, -3], [2, 1], [0, 1], [0, -3]], atol=1e-12)
+    # a point 0.5 m past the old (+z) front is on this stage; 1 m past its new front is not
+    np.testing.assert_allclose(stage.distance_outside([[1, -1], [1.5, 0.5], [3, -1], [1, 1.5], [3, 2]]),
+                               [0, 0, 1, 0.5, math.hypot(1, 1)], atol=1e-12)
+    # 45 degrees: the corner (+across, front) of a 2 x 2 stage lies on +x at sqrt(2)
+    diagonal = Stage(2.0, 2.0, rotation=45.0)
+    np.testing.assert_allclose(diagonal.corners()[0], [math.sqrt(2), 0.0], atol=1e-12)
+    assert diagonal.distance_outside([[1.2, 0.0]])[0] == 0.0  # inside the diamond
+    assert diagonal.distance_outside([[1.0, 1.0]])[0] == pytest.approx(math.sqrt(2) - 1.0)
+    # turns are kept in (-180, 180]: a turn and the same turn plus 360 are one stage
+    assert Stage(rotation=270.0) == Stage(rotation=-90.0) and Stage(rotation=-180.0).rotation == 180.0
+    with pytest.raises(InvalidInputError, match="turn"):
+        Stage(rotation=math.nan)
 
 
 def test_a_mark_or_path_edit_marks_the_segment_and_what_follows_stale():
@@ -127,6 +148,31 @@ def test_stage_marks_paths_and_reports_survive_a_save(tmp_path: Path):
     assert reopened[0].take.stage == timeline[0].take.stage and reopened[0].takes[0].stage is None
 
 
+def test_a_turned_stage_survives_a_save_in_the_same_format(tmp_path: Path):
+    timeline = blocked_timeline()
+    timeline.set_stage(Stage(10.0, 7.0, 0.5, 1.0, rotation=-30.0))
+    path = save_project(tmp_path / "turned.amdproj", timeline)
+    document = json.loads(path.read_text())
+    assert document["version"] == FORMAT_VERSION == 3
+    stage = document["settings"]["stage"]
+    # a studio from before turned stages refuses this front instead of drawing the stage unturned
+    assert stage["rotation"] == -30.0 and stage["front"] != "+z"
+    assert load_project(path).settings.stage == Stage(10.0, 7.0, 0.5, 1.0, -30.0)
+    # an unturned stage is written as before: older studios of this format open it
+    timeline.set_stage(Stage(10.0, 7.0, 0.5, 1.0))
+    unturned = json.loads(save_project(tmp_path / "unturned.amdproj", timeline).read_text())["settings"]["stage"]
+    assert unturned == {"width": 10.0, "depth": 7.0, "x": 0.5, "z": 1.0, "front": "+z"}
+
+
+def test_projects_from_before_turned_stages_open_unturned(tmp_path: Path):
+    path = save_project(tmp_path / "old.amdproj", blocked_timeline())
+    document = json.loads(path.read_text())
+    assert "rotation" not in document["settings"]["stage"]
+    document["version"] = 2  # stages were saved since version 2, unturned
+    path.write_text(json.dumps(document))
+    assert load_project(path).settings.stage == Stage(10.0, 7.0, 0.5, 1.0, 0.0)
+
+
 def test_version_1_files_open_without_a_stage(tmp_path: Path):
     path = tmp_path / "old.amdproj"
     path.write_text(json.dumps({"format": "amdproj", "version": 1, "settings": {"fps": 20},
@@ -141,6 +187,7 @@ def test_version_1_files_open_without_a_stage(tmp_path: Path):
     (lambda d: d["segments"][1]["path"].append([1.0]), r"path\[3\] should be \[x, z\]"),
     (lambda d: d["settings"]["stage"].update(width=0), "0.5 to 200 m"),
     (lambda d: d["settings"]["stage"].update(front="-x"), "front edge"),
+    (lambda d: d["settings"]["stage"].update(rotation="left"), "stage.rotation should be"),
     (lambda d: d["segments"][0]["takes"][1]["stage"].update(end_error="far"), "end_error should be"),
 ])
 def test_damaged_stage_data_is_reported_with_its_place(tmp_path: Path, damage, message):

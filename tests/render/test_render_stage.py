@@ -145,3 +145,21 @@ def test_translucent_layers_leave_the_target_opaque(gl_ctx):
     finally:
         target.release()
         renderer.release()
+
+
+def test_a_turned_stage_draws_its_front_edge_where_it_faces(gl_ctx):
+    # 6 x 4 m, its front edge turned to face +x: the edge at x = 2 from z = -3 to 3, the back at x = -2
+    turned = StageScene(Stage(6.0, 4.0, rotation=90.0))
+    image = draw(gl_ctx, turned)
+    empty = draw(gl_ctx, None)
+    front = pixel(image, 2.0, 0.7)
+    assert front[0] > 170 and front[0] > front[1] > front[2] + 40  # warm: the front
+    for x, z in ((-2.0, 0.7), (0.7, 3.0)):  # the back edge and a side edge: cool, but drawn
+        edge = pixel(image, x, z)
+        assert abs(edge[0] - edge[2]) < 40 and gain(image, empty, x, z) > 60
+    # where an unturned stage's front edge would be (z = 2) is now inside: only the faint fill
+    assert gain(image, empty, 0.7, 2.0) < 40
+    # the arrows toward the audience point past the new front, along +x
+    arrow = pixel(image, 2.25, 0.0)
+    assert arrow[0] > 150 and arrow[0] > arrow[2] + 40
+    assert gain(image, empty, 0.0, 2.25) < 40
