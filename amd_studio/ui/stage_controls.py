@@ -147,11 +147,14 @@ class StageControls(QObject):
 
         QMessageBox.information(self.window, "Blocking on the stage", (
             "<p>Marks and paths belong to the selected segment, in metres on the floor (the timeline "
-            "starts at 0, 0 facing the front of the stage, +z).</p><table cellspacing=4>"
+            "starts at 0, 0 facing +z, the front of an unturned stage).</p><table cellspacing=4>"
             "<tr><td><b>Ctrl+click</b></td><td>put the segment's end mark there</td></tr>"
             "<tr><td><b>Ctrl+drag</b></td><td>move the mark</td></tr>"
             "<tr><td><b>Ctrl+Shift+drag</b></td><td>turn the mark to face the mouse</td></tr>"
             "<tr><td><b>Alt+click</b></td><td>add a floor path point</td></tr>"
+            "<tr><td><b>Alt+drag</b></td><td>move a path point</td></tr>"
+            "<tr><td><b>Alt+Shift+click</b></td><td>remove a path point</td></tr>"
             "<tr><td><b>Backspace</b></td><td>remove the path's last point (in the view)</td></tr>"
+            "<tr><td><b>Ctrl+Alt+drag</b></td><td>turn the stage about its centre</td></tr>"
             "</table><p>Then generate: the segment ends on its mark or follows its path, and the "
             "inspector says how close it came.</p>"))

@@ -2,14 +2,15 @@
 how close its last generation came (or why it could not), and the stage's size and place.
 
 Coordinates are the motion's world (`amd_core.stage`): metres, the timeline starts at the origin
-facing +Z (toward the front of the stage), +X on the dancer's left; facing in degrees, 0 toward
-the front, 90 toward +X.
+facing +Z, +X on the dancer's left; facing in degrees, 0 toward +Z, 90 toward +X. The stage's
+turn uses the same degrees for the way its front edge faces (0: toward +Z).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 from PySide6.QtCore import QEvent, QObject, Qt
 from PySide6.QtWidgets import (
@@ -25,12 +26,13 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
-from amd_core.stage import Mark, Stage
+from amd_core.stage import Mark
 from amd_core.timeline import SegmentState
 from amd_studio.ui.undo import TimelineEditor
 
 NO_MARK = "No mark: Ctrl+click the floor, or tick it to start from where the segment ends"
-PATH_HINT = "Alt+click the floor to add points; Backspace in the view removes the last"
+PATH_HINT = ("Alt+click the floor to add points, Alt+drag one to move it, Alt+Shift+click one to remove it; "
+             "Backspace in the view removes the last")
 WARNING_STYLE = "color: #e0a030"
 
 
@@ -79,12 +81,13 @@ class StagePanel(QWidget):
         self.mark_x = _number_box(-100.0, 100.0, " m")
         self.mark_x.setToolTip("x: metres toward the dancer's left at the start (+X)")
         self.mark_z = _number_box(-100.0, 100.0, " m")
-        self.mark_z.setToolTip("z: metres toward the front of the stage (+Z, where the dancer faces at the start)")
+        self.mark_z.setToolTip("z: metres toward +Z, where the dancer faces at the start")
         self.has_facing = QCheckBox("Facing")
         self.has_facing.setToolTip("Which way the dancer faces at the end (Ctrl+Shift+drag from the mark)")
         self.facing = _number_box(-180.0, 180.0, "°", decimals=0, step=15.0)
         self.facing.setWrapping(True)
-        self.facing.setToolTip("Degrees: 0 faces the front, 90 the dancer's left (+X), 180 the back")
+        self.facing.setToolTip("Degrees: 0 faces +Z (the way the dancer faces at the start), 90 the dancer's "
+                               "left (+X), 180 the other way")
         self.clear_mark_button = QPushButton("Clear mark")
         self.mark_hint = QLabel(NO_MARK)
         self.mark_hint.setWordWrap(True)
@@ -102,10 +105,15 @@ class StagePanel(QWidget):
         self.stage_depth = _number_box(0.5, 200.0, " m", step=0.5)
         self.stage_x = _number_box(-100.0, 100.0, " m", step=0.5)
         self.stage_z = _number_box(-100.0, 100.0, " m", step=0.5)
-        self.stage_width.setToolTip("Across, along x")
-        self.stage_depth.setToolTip("From the back to the front edge, along z")
+        self.stage_rotation = _number_box(-180.0, 180.0, "°", decimals=0, step=15.0)
+        self.stage_rotation.setWrapping(True)
+        self.stage_width.setToolTip("Across (along x when the stage is not turned)")
+        self.stage_depth.setToolTip("From the back to the front edge (along z when the stage is not turned)")
         self.stage_x.setToolTip("The stage's centre; 0, 0 is where the timeline starts")
-        self.stage_z.setToolTip("The stage's centre; its front edge is on the +z side")
+        self.stage_z.setToolTip("The stage's centre")
+        self.stage_rotation.setToolTip(
+            "Which way the front edge faces, in degrees: 0 toward +z (where the dancer faces at the start), "
+            "90 toward +x; Ctrl+Alt+drag in the view turns it")
 
         mark_row = QHBoxLayout()
         for label, box in (("x", self.mark_x), ("z", self.mark_z)):
@@ -128,7 +136,7 @@ class StagePanel(QWidget):
         blocking_layout.addWidget(self.result)
         blocking_layout.addWidget(self.warnings)
 
-        stage_box = QGroupBox("Stage (front edge toward +z)")
+        stage_box = QGroupBox("Stage")
         stage_form = QFormLayout(stage_box)
         size_row = QHBoxLayout()
         size_row.addWidget(self.stage_width, 1)
@@ -139,6 +147,7 @@ class StagePanel(QWidget):
         centre_row.addWidget(self.stage_z, 1)
         stage_form.addRow("Size", size_row)
         stage_form.addRow("Centre", centre_row)
+        stage_form.addRow("Front faces", self.stage_rotation)
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
@@ -146,7 +155,7 @@ class StagePanel(QWidget):
         layout.addWidget(stage_box)
 
         for box in (self.mark_x, self.mark_z, self.facing, self.stage_width, self.stage_depth,
-                    self.stage_x, self.stage_z):
+                    self.stage_x, self.stage_z, self.stage_rotation):
             box.installEventFilter(self._keys)
         self.has_mark.toggled.connect(self._on_has_mark)
         self.has_facing.toggled.connect(lambda _checked: self._commit_mark("facing"))
@@ -156,8 +165,8 @@ class StagePanel(QWidget):
         self.clear_mark_button.clicked.connect(self.clear_mark)
         self.clear_path_button.clicked.connect(self.clear_path)
         for name, box in (("width", self.stage_width), ("depth", self.stage_depth), ("x", self.stage_x),
-                          ("z", self.stage_z)):
-            box.valueChanged.connect(lambda _value, name=name: self._commit_stage(name))
+                          ("z", self.stage_z), ("rotation", self.stage_rotation)):
+            box.valueChanged.connect(lambda value, name=name: self._commit_stage(name, value))
         self.refresh()
 
     # ----- following the document
@@ -177,7 +186,8 @@ class StagePanel(QWidget):
         try:
             stage = self.editor.timeline.settings.stage
             for box, value in ((self.stage_width, stage.width), (self.stage_depth, stage.depth),
-                               (self.stage_x, stage.x), (self.stage_z, stage.z)):
+                               (self.stage_x, stage.x), (self.stage_z, stage.z),
+                               (self.stage_rotation, stage.rotation)):
                 box.setValue(value)
             mark = segment.mark if segment is not None else None
             self.has_mark.setEnabled(segment is not None)
@@ -272,11 +282,12 @@ class StagePanel(QWidget):
         if segment is not None and segment.path:
             self._apply(lambda: self.editor.set_path(index, ()))
 
-    def _commit_stage(self, field: str) -> None:
+    def _commit_stage(self, field: str, value: float) -> None:
         if self._updating:
             return
-        stage = Stage(self.stage_width.value(), self.stage_depth.value(), self.stage_x.value(), self.stage_z.value())
-        self._apply(lambda: self.editor.set_stage(stage, merge=field))
+        # only the box edited: the others show rounded values (a 37.5° turn read from a file as 38°)
+        self._apply(lambda: self.editor.set_stage(replace(self.editor.timeline.settings.stage, **{field: value}),
+                                                  merge=field))
 
     def _apply(self, edit) -> None:
         try:

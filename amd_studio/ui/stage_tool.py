@@ -2,8 +2,11 @@
 
     Ctrl+click              puts the segment's end mark there (Ctrl+drag moves it)
     Ctrl+Shift+drag         turns the mark to face where the mouse is (from the mark)
-    Alt+click               adds a point to the segment's floor path
+    Alt+click               adds a point to the end of the segment's floor path
+    Alt+drag on a point     moves that path point (a drag from elsewhere moves the new point)
+    Alt+Shift+click         on a path point removes it
     Backspace (viewport)    removes the path's last point
+    Ctrl+Alt+drag           turns the stage about its centre, in whole degrees (no segment needed)
 
 Installed as an event filter on the viewport: the presses it takes never reach the camera
 (plain drags still orbit and pan). Where the mouse meets the floor comes from the camera's ray
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 from PySide6.QtCore import QEvent, QObject, QPointF, Qt
@@ -25,6 +29,9 @@ from amd_studio.ui.undo import TimelineEditor
 
 GRAB_PIXELS = 14  # a Ctrl+press this close to the mark (on screen) moves it instead of placing it
 GRAB_METRES = 0.3  # ... or this close on the floor
+# An Alt+press this close to a path point (on screen) grabs it; on screen only, so that points
+# can be clicked close together on the floor when zoomed in.
+POINT_GRAB_PIXELS = 10
 MAX_REACH = 60.0  # metres from the eye: a press near the horizon is no place on the stage
 AIM_MIN = 0.05  # metres from the mark before a drag gives it a facing
 
@@ -37,7 +44,7 @@ def facing_towards(origin, point) -> float:
 class FloorEditing(QObject):
     """Turns modified mouse presses on `viewport` into mark and path edits of the selected segment."""
 
-    MOVE, AIM = "move", "aim"
+    MOVE, AIM, POINT, TURN = "move", "aim", "point", "turn"
 
     def __init__(self, viewport, editor: TimelineEditor, selection: Selection, report=None):
         super().__init__(viewport)
@@ -48,6 +55,8 @@ class FloorEditing(QObject):
         self.enabled = True
         self._drag: str | None = None
         self._grab_offset = np.zeros(2)
+        self._point = -1  # the path point a POINT drag moves
+        self._turn_from = (0.0, 0.0)  # a TURN drag: the stage's rotation and the mouse's bearing at the press
         self._drags = itertools.count()
         self._token = 0
         viewport.installEventFilter(self)
@@ -96,9 +105,12 @@ class FloorEditing(QObject):
         ctrl = bool(modifiers & Qt.KeyboardModifier.ControlModifier)
         shift = bool(modifiers & Qt.KeyboardModifier.ShiftModifier)
         alt = bool(modifiers & Qt.KeyboardModifier.AltModifier)
-        if not (ctrl or alt) or (ctrl and alt):
+        if not (ctrl or alt):
             return False  # the camera's: orbit, pan
         self.viewport.setFocus(Qt.FocusReason.MouseFocusReason)
+        self._token = next(self._drags)
+        if ctrl and alt:
+            return self._start_turn(event.position())
         index = self.selection.index
         if index is None:
             self.report("Select a segment first: marks and paths belong to the selected segment")
@@ -108,9 +120,8 @@ class FloorEditing(QObject):
             self.report("That is above the horizon: click on the floor")
             return True
         if alt:
-            self.add_path_point(index, point)
+            self._press_path(index, event.position(), point, remove=shift)
             return True
-        self._token = next(self._drags)
         mark = self.editor.timeline[index].mark
         if shift:
             if mark is None:  # no mark yet: this press places it, the drag aims it
@@ -134,7 +145,15 @@ class FloorEditing(QObject):
     def _move(self, position: QPointF) -> None:
         index = self.selection.index
         point = self.floor_point(position)
-        if index is None or point is None:
+        if point is None:
+            return
+        if self._drag == self.TURN:
+            self._turn_to(point)
+            return
+        if index is None:
+            return
+        if self._drag == self.POINT:
+            self._move_path_point(index, point + self._grab_offset)
             return
         mark = self.editor.timeline[index].mark
         if self._drag == self.MOVE:
@@ -148,14 +167,74 @@ class FloorEditing(QObject):
         self.editor.set_mark(index, mark, merge=self._token)
 
     # ----- paths
+    def path_point_at(self, index: int, position: QPointF) -> int | None:
+        """The segment's path point drawn within `POINT_GRAB_PIXELS` of `position` (the nearest), or None."""
+        best, best_distance = None, POINT_GRAB_PIXELS
+        for number, (x, z) in enumerate(self.editor.timeline[index].path):
+            offset = self.screen_point(x, z) - position
+            distance = math.hypot(offset.x(), offset.y())
+            if distance <= best_distance:
+                best, best_distance = number, distance
+        return best
+
+    def _press_path(self, index: int, position: QPointF, point: np.ndarray, remove: bool) -> None:
+        grabbed = self.path_point_at(index, position)
+        if remove:
+            if grabbed is None:
+                self.report("No path point there: Alt+Shift+click on a point to remove it")
+            else:
+                self.remove_path_point(index, grabbed)
+            return
+        if grabbed is None:  # a new point at the end; dragging on moves it
+            self.add_path_point(index, point)
+            grabbed = len(self.editor.timeline[index].path) - 1
+        x, z = self.editor.timeline[index].path[grabbed]
+        self._point, self._grab_offset = grabbed, np.array([x, z]) - point
+        self._drag = self.POINT
+
+    def _move_path_point(self, index: int, point: np.ndarray) -> None:
+        path = list(self.editor.timeline[index].path)
+        if not 0 <= self._point < len(path):
+            return  # the path changed under the drag (an undo)
+        path[self._point] = (float(point[0]), float(point[1]))
+        self.editor.set_path(index, path, merge=self._token)
+
     def add_path_point(self, index: int, point) -> None:
         path = self.editor.timeline[index].path + ((float(point[0]), float(point[1])),)
-        self.editor.set_path(index, path)
+        self.editor.set_path(index, path, merge=self._token)
         if len(path) == 1:
-            self.report("Path started: Alt+click more points; the segment travels through them")
+            self.report("Path started: Alt+click more points (Alt+drag one to move it); "
+                        "the segment travels through them")
+
+    def remove_path_point(self, index: int, number: int) -> None:
+        path = self.editor.timeline[index].path
+        self.editor.set_path(index, path[:number] + path[number + 1:])
 
     def remove_last_path_point(self) -> None:
         index = self.selection.index
         if index is None or not self.editor.timeline[index].path:
             return
         self.editor.set_path(index, self.editor.timeline[index].path[:-1])
+
+    # ----- the stage's turn
+    def _start_turn(self, position: QPointF) -> bool:
+        point = self.floor_point(position)
+        if point is None:
+            self.report("That is above the horizon: Ctrl+Alt+drag on the floor to turn the stage")
+            return True
+        stage = self.editor.timeline.settings.stage
+        if math.dist((stage.x, stage.z), point) < AIM_MIN:
+            self.report("Ctrl+Alt+drag from away from the stage's centre: it turns about its centre")
+            return True
+        self._turn_from = (stage.rotation, math.degrees(facing_towards((stage.x, stage.z), point)))
+        self._drag = self.TURN
+        return True
+
+    def _turn_to(self, point: np.ndarray) -> None:
+        stage = self.editor.timeline.settings.stage
+        if math.dist((stage.x, stage.z), point) < AIM_MIN:
+            return  # over the centre the bearing jumps about
+        rotation, bearing = self._turn_from
+        turned = round(rotation + math.degrees(facing_towards((stage.x, stage.z), point)) - bearing)
+        if turned != stage.rotation:
+            self.editor.set_stage(replace(stage, rotation=turned), merge=("turn", self._token))

@@ -30,7 +30,7 @@ from PySide6.QtWidgets import QLineEdit, QMenu, QScrollBar, QSizePolicy, QToolTi
 
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment, SegmentState
-from amd_studio.ui import timeline_marks
+from amd_studio.ui import timeline_blocking, timeline_marks
 from amd_studio.ui.palette import segment_colour
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.timeline_zoom import TimelineZoom
@@ -520,9 +520,11 @@ class TimelineView(QWidget):
         inner = self.label_rect(rect)
         metrics = painter.fontMetrics()
         warned = bool(self.block_warnings.get(segment.id))
-        title = self.fitted_title(index, metrics, inner.width() - (18 if warned else 0))
+        glyphs = timeline_blocking.glyph_room(rect, segment, warned)
+        title = self.fitted_title(index, metrics, inner.width() - (18 if warned else 0) - glyphs)
         if warned:
             self._paint_warning(painter, QPointF(rect.right() - 15, rect.top() + 5))
+        timeline_blocking.paint_blocking(painter, rect, segment, warned)
         painter.drawText(inner, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop, title)
         details = metrics.elidedText(self.block_details(index), Qt.TextElideMode.ElideRight,
                                      int(inner.width() - 14))
@@ -558,8 +560,11 @@ class TimelineView(QWidget):
 
     def block_title(self, index: int) -> str:
         """The first line block `index` shows now."""
-        warned = bool(self.block_warnings.get(self.editor.timeline[index].id))
-        width = self.label_rect(self.block_rect(index)).width() - (18 if warned else 0)
+        segment = self.editor.timeline[index]
+        warned = bool(self.block_warnings.get(segment.id))
+        rect = self.block_rect(index)
+        glyphs = timeline_blocking.glyph_room(rect, segment, warned)
+        width = self.label_rect(rect).width() - (18 if warned else 0) - glyphs
         return self.fitted_title(index, QFontMetrics(self.label_font()), width)
 
     def _paint_selection_span(self, painter: QPainter) -> None:
@@ -591,7 +596,9 @@ class TimelineView(QWidget):
 
     @staticmethod
     def _paint_warning(painter: QPainter, at: QPointF) -> None:
-        """A small amber warning triangle with its top at `at`."""
+        """A small amber warning triangle with its top at `at` (the painter's pen and brush kept
+        for the block's title drawn after it)."""
+        painter.save()
         triangle = QPainterPath(at)
         triangle.lineTo(at + QPointF(7, 12))
         triangle.lineTo(at + QPointF(-7, 12))
@@ -602,12 +609,13 @@ class TimelineView(QWidget):
         painter.setPen(QPen(QColor(40, 30, 10), 1.6))
         painter.drawLine(at + QPointF(0, 4), at + QPointF(0, 7.5))
         painter.drawPoint(at + QPointF(0, 10))
-        painter.setBrush(Qt.BrushStyle.NoBrush)
+        painter.restore()
 
     def block_tooltip(self, index: int) -> str:
-        """The block's tooltip: its prompt, and its warnings."""
+        """The block's tooltip: its prompt, where it goes on the stage, and its warnings."""
         segment = self.editor.timeline[index]
         lines = [f"{index + 1}. {segment.prompt}", self.block_details(index)]
+        lines += timeline_blocking.blocking_lines(segment)
         lines += [f"⚠ {warning}" for warning in self.block_warnings.get(segment.id, ())]
         if self.block_badges.get(segment.id):
             lines.append(f"Own sampling: {self.block_badges[segment.id]}")

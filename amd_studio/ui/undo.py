@@ -144,8 +144,11 @@ class TimelineEditor:
         key = None if merge is None else ("mark", self.timeline[index].id, merge)
         self._edit("Clear mark" if mark is None else "Set mark", lambda: self.timeline.set_mark(index, mark), key)
 
-    def set_path(self, index: int, points) -> None:
-        self._edit("Set floor path" if points else "Clear floor path", lambda: self.timeline.set_path(index, points))
+    def set_path(self, index: int, points, merge: object = None) -> None:
+        """The segment's floor path points; edits passing the same `merge` token (one drag) are one undo step."""
+        key = None if merge is None else ("path", self.timeline[index].id, merge)
+        self._edit("Set floor path" if points else "Clear floor path", lambda: self.timeline.set_path(index, points),
+                   key)
 
     def set_stage(self, stage, merge: object = None) -> None:
         key = None if merge is None else ("stage", merge)
