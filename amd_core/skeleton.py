@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from amd_core.rotations import qbetween, qinv, qmul, qrot
 
@@ -141,6 +140,8 @@ def facing_directions(
     across = across / np.linalg.norm(across, axis=-1, keepdims=True)
     forward = np.cross(np.array([[0.0, 1.0, 0.0]]), across, axis=-1)
     if smooth_sigma:
+        from scipy.ndimage import gaussian_filter1d  # here: scipy.ndimage takes long to import
+
         forward = gaussian_filter1d(forward, smooth_sigma, axis=0, mode="nearest")
     return forward / np.linalg.norm(forward, axis=-1, keepdims=True)
 

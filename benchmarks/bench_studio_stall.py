@@ -44,12 +44,12 @@ def run(args) -> None:
     from PySide6.QtWidgets import QApplication
 
     from amd_core.timeline import Timeline
-    from amd_studio.ui.app import leave_a_core_for_the_interface, preload_model_libraries, resolve_model
+    from amd_studio.ui.app import leave_a_core_for_the_interface, keep_gpu_compiler_out, resolve_model
     from amd_studio.ui.main_window import MainWindow
     from amd_studio.ui.viewport import gl_format
     from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
 
-    preload_model_libraries()
+    keep_gpu_compiler_out()
     leave_a_core_for_the_interface()
     QSurfaceFormat.setDefaultFormat(gl_format())
     app = QApplication.instance() or QApplication([])

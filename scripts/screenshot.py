@@ -56,12 +56,12 @@ def shoot(args, width: int, height: int) -> int:
     from PySide6.QtWidgets import QApplication
 
     from amd_core.project import load_project
-    from amd_studio.ui.app import EXAMPLE_PROJECT, preload_model_libraries, resolve_model
+    from amd_studio.ui.app import EXAMPLE_PROJECT, keep_gpu_compiler_out, resolve_model
     from amd_studio.ui.main_window import MainWindow
     from amd_studio.ui.viewport import gl_format
     from amd_studio.ui.worker import GeneratorHolder, checkpoint_loader
 
-    preload_model_libraries()
+    keep_gpu_compiler_out()
     QSurfaceFormat.setDefaultFormat(gl_format())
     app = QApplication.instance() or QApplication(sys.argv[:1])
 

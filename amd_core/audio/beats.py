@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
-from scipy.signal import argrelextrema
 
 from amd_core.errors import InvalidInputError
 
@@ -15,6 +13,10 @@ def motion_beats(joints: np.ndarray, smoothing_sigma: float = 5.0) -> np.ndarray
     if joints.ndim != 3 or len(joints) < 3:
         raise InvalidInputError(f"joints must have shape (frames >= 3, J, 3), got {joints.shape}")
     speed = np.linalg.norm(joints[1:] - joints[:-1], axis=-1).mean(axis=-1)
+    # imported here: scipy.signal takes seconds to import, and the studio opens without it
+    from scipy.ndimage import gaussian_filter1d
+    from scipy.signal import argrelextrema
+
     speed = gaussian_filter1d(speed, smoothing_sigma)
     return argrelextrema(speed, np.less)[0]
 

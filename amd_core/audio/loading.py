@@ -36,8 +36,12 @@ class Audio:
         return Audio(self.samples[first:last], self.sample_rate, self.source)
 
 
-def load_audio(path: str | Path, sample_rate: int | None = None) -> Audio:
+def load_audio(path: str | Path, sample_rate: int | None = None, start: float = 0.0,
+               seconds: float | None = None) -> Audio:
     """Read an audio file as mono, resampled to `sample_rate` when given.
+
+    `start` and `seconds` read only that excerpt (decoding a whole song to keep 20 s of it
+    costs more than the dance's music analysis).
 
     Raises FileFormatError when the file is missing, unreadable, empty or silent.
     """
@@ -50,10 +54,17 @@ def load_audio(path: str | Path, sample_rate: int | None = None) -> Audio:
         raise FileFormatError(
             path, f"unsupported audio type {path.suffix!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}"
         )
+    if start < 0:
+        raise FileFormatError(path, f"the excerpt must start at 0 s or later, got {start:g} s")
+    if seconds is not None and seconds <= 0:
+        raise FileFormatError(path, f"the excerpt must last more than 0 s, got {seconds:g} s")
     try:
-        samples, rate = librosa.load(str(path), sr=sample_rate, mono=True)
+        samples, rate = librosa.load(str(path), sr=sample_rate, mono=True, offset=float(start), duration=seconds)
     except Exception as error:  # soundfile and audioread raise many unrelated types
         raise FileFormatError(path, f"cannot decode the audio ({type(error).__name__}: {error})") from None
+    if samples.size == 0 and start > 0:
+        length = librosa.get_duration(path=str(path))
+        raise FileFormatError(path, f"the excerpt starts at {start:.2f} s but the track is only {length:.2f} s long")
     if samples.size == 0:
         raise FileFormatError(path, "the file holds no audio samples")
     if not np.isfinite(samples).all():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from amd_core.errors import InvalidInputError
 from amd_core.resampling import frame_times, resample_linear, resample_uniform
@@ -29,6 +28,8 @@ def resample_motion(
         raise InvalidInputError("cannot resample a motion with no frames")
     if source_fps == target_fps or frames == 1:
         return local_rotations.copy(), root_positions.copy()
+    from scipy.spatial.transform import Rotation, Slerp  # here: scipy.spatial takes long to import
+
     source_times = np.arange(frames) / source_fps
     times = resampled_times(frames, source_fps, target_fps)
     rotations = np.empty((len(times), joints, 4))

@@ -24,8 +24,6 @@ from __future__ import annotations
 from types import MappingProxyType
 
 import numpy as np
-from scipy.linalg import solve_banded
-from scipy.spatial.transform import Rotation
 
 from amd_core.rotations import qfix, qinv, qmul, qrot
 from amd_core.skeleton import NUM_JOINTS, PARENTS, REST_DIRECTIONS, target_offsets
@@ -160,6 +158,8 @@ def _smooth_twist(cue: np.ndarray, weight: np.ndarray) -> np.ndarray:
         bands[0, 1:] = -TWIST_SMOOTH
         bands[1] = diagonal + TWIST_SMOOTH * laplacian_diagonal
         bands[2, :-1] = -TWIST_SMOOTH
+        from scipy.linalg import solve_banded  # here: scipy takes long to import, a window opens first
+
         return solve_banded((1, 1), bands, right)
 
     z = solve((weight + TWIST_PULL).astype(complex), weight * np.exp(1j * phi) + TWIST_PULL)
@@ -198,4 +198,6 @@ def _kabsch(rest: np.ndarray, posed: np.ndarray) -> np.ndarray:
 
 
 def _matrix_to_quat(matrices: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation  # here: scipy.spatial takes long to import
+
     return Rotation.from_matrix(matrices).as_quat(scalar_first=True)

@@ -15,7 +15,6 @@ from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from amd_core.atomic_files import write_text_atomically
 from amd_core.bvh.resample import resample_motion
@@ -134,6 +133,8 @@ def _euler_degrees(quats: np.ndarray, order: str) -> np.ndarray:
     with warnings.catch_warnings():
         # Gimbal lock: scipy still returns a valid decomposition, only one of many.
         warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        from scipy.spatial.transform import Rotation  # here: scipy.spatial takes long to import
+
         angles = Rotation.from_quat(quats.reshape(-1, 4), scalar_first=True).as_euler(order, degrees=True)
     return np.unwrap(angles.reshape(frames, -1, 3), period=360.0, axis=0)
 

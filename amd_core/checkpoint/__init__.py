@@ -33,16 +33,26 @@ from amd_core.checkpoint.search import (
     search_dirs,
     user_models_dir,
 )
-from amd_core.checkpoint.store import (
-    DENOISER_PREFIX,
-    DURATION_PREFIX,
-    LoadedCheckpoint,
-    content_hash,
-    load_checkpoint,
-    read_verified_config,
-    save_checkpoint,
-)
-from amd_core.checkpoint.untrained import create_untrained_checkpoint
+
+# Loading and saving need torch, which takes seconds to import: those names are imported on
+# first use, so finding a checkpoint (the studio does, before its window opens) stays quick.
+_LAZY = {
+    **dict.fromkeys(("DENOISER_PREFIX", "DURATION_PREFIX", "LoadedCheckpoint", "content_hash",
+                     "load_checkpoint", "read_verified_config", "save_checkpoint"), "store"),
+    "create_untrained_checkpoint": "untrained",
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "CONFIG_FILE",

@@ -7,10 +7,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from amd_core.duration import DurationEstimate
 from amd_core.errors import InvalidInputError
 from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.motion_format import (  # noqa: F401 - importable from here as before
@@ -21,6 +21,9 @@ from amd_core.motion_format import (  # noqa: F401 - importable from here as bef
     check_prompt,
 )
 from amd_core.stage import Mark
+
+if TYPE_CHECKING:  # the duration package needs torch, which a project opens without
+    from amd_core.duration import DurationEstimate
 
 
 @dataclass(frozen=True)

@@ -14,29 +14,25 @@ EXAMPLE_PROJECT = bundled_asset("examples", "first_steps.amdproj")
 UNTRAINED_NAME = "untrained-default-small"
 
 
-def preload_model_libraries() -> None:
-    """Import torch's compiler stack before any OpenGL context exists.
+def keep_gpu_compiler_out() -> None:
+    """Let torch load after the window's OpenGL view exists, on the worker thread.
 
-    torch._dynamo (imported by transformers when the text encoder loads) loads triton, whose
-    bundled LLVM crashes the process when Mesa's software GL (llvmpipe, itself LLVM) was
-    initialised first. Loaded in this order, both work.
+    The studio samples on the CPU, where torch never needs triton (a GPU kernel compiler), but
+    torch._dynamo (imported by transformers when the text encoder loads) imports it when it is
+    installed, and triton's bundled LLVM crashes the process once Mesa's software GL (llvmpipe,
+    itself LLVM) is initialised. Marked absent, it is never loaded, so the window opens first
+    and the model loads behind it. Costs nothing: it imports nothing.
     """
-    import torch._dynamo  # noqa: F401
+    sys.modules.setdefault("triton", None)  # `import triton` now raises ImportError
 
 
 def leave_a_core_for_the_interface() -> None:
-    """Let the model use every core but one, so painting and input never queue behind it.
+    """Hand the interpreter lock back to the GUI thread often.
 
-    On a 2-core machine two model threads plus the GUI thread and Mesa's rasteriser thrash:
-    a sampling step then takes several times longer than on one thread. The worker thread's
-    Python code between model calls also holds the interpreter lock; a shorter switch interval
-    hands it back to the GUI thread sooner.
+    The worker thread's Python code between model calls holds the interpreter lock; a shorter
+    switch interval hands it back to the GUI thread sooner. (The model's own thread count is
+    set where it loads, on the worker: `amd_studio.ui.worker.checkpoint_loader`.)
     """
-    import os
-
-    import torch
-
-    torch.set_num_threads(max(1, (os.cpu_count() or 2) - 1))
     sys.setswitchinterval(0.001)
 
 
@@ -56,7 +52,7 @@ def resolve_model(name: str) -> tuple[str, str | None]:
     Until a trained default is shipped, a freshly initialised checkpoint of the real
     architecture stands in (its motion is noise-like; the status bar says so).
     """
-    from amd_core.checkpoint import create_untrained_checkpoint, find_checkpoint, user_models_dir
+    from amd_core.checkpoint import find_checkpoint, user_models_dir
     from amd_core.errors import CheckpointError
 
     try:
@@ -69,6 +65,8 @@ def resolve_model(name: str) -> tuple[str, str | None]:
     try:
         find_checkpoint(folder)
     except CheckpointError:
+        from amd_core.checkpoint import create_untrained_checkpoint  # torch: only for this fallback
+
         folder.parent.mkdir(parents=True, exist_ok=True)
         create_untrained_checkpoint(folder)
     return str(folder), "No trained default model is installed: using untrained weights of the real architecture."
@@ -116,7 +114,7 @@ def start(args: argparse.Namespace):
                         project_path=path, model_note=note)
     if path is not None:
         window.files.add_recent(path)
-    window.show()
+    window.show()  # the model loads behind it, once it has painted (MainWindow.first_painted)
     if problem is not None:
         dialogs.show_error(window, "Open project", problem)
     else:
@@ -127,7 +125,7 @@ def start(args: argparse.Namespace):
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    preload_model_libraries()
+    keep_gpu_compiler_out()
     leave_a_core_for_the_interface()
     from PySide6.QtGui import QSurfaceFormat
     from PySide6.QtWidgets import QApplication

@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from amd_core.duration.model import CLASS_FRAMES
 from amd_core.errors import AmdError, InvalidInputError
 from amd_core.generation.requests import SegmentRequest, SegmentResult
 from amd_core.stage import StageReport
@@ -49,6 +48,7 @@ class GenerationController(QObject):
         self._prediction: WorkerThread | None = None
         # cancelled prediction jobs that have not returned yet (a model may be loading)
         self._retiring: list[WorkerThread] = []
+        self._preload = None  # superqt's worker loading the model at start-up, while it runs
         self._last_preview = 0.0
         self._cancelling = False
         self._planned: list[str] = []
@@ -137,6 +137,31 @@ class GenerationController(QObject):
         plan = plan_generation(self.editor.timeline, indices, seeds, song=song)
         self._retire_prediction()  # generation predicts what it needs itself
         self._run(plan)
+
+    # ----- the model, loaded behind the window
+    def preload_model(self) -> None:
+        """Load the model on a worker thread now, so the first Generate need not wait for it;
+        the status bar says so. A model that fails to load is reported here and again (with
+        the reason) by the first Generate."""
+        if self.holder.loaded is not None or self._preload is not None:
+            return
+        from superqt.utils import create_worker  # a one-off call with a result: superqt's worker fits
+
+        self.message.emit("Loading the model…")
+        # bound slots of this QObject: superqt's signals then arrive queued, on the GUI thread
+        self._preload = create_worker(self.holder.get, _start_thread=False, _ignore_errors=True)
+        self._preload.returned.connect(self._on_preloaded)
+        self._preload.errored.connect(self._on_preload_failed)
+        self._preload.start()
+
+    def _on_preloaded(self, loaded) -> None:
+        self._preload = None
+        self.message.emit("Model ready")
+        self.model_ready.emit(loaded)
+
+    def _on_preload_failed(self, error: Exception) -> None:
+        self._preload = None
+        self.message.emit(f"The model could not be loaded: {error}")
 
     # ----- duration predictions for "auto" blocks
     def predict_durations(self) -> None:
@@ -270,6 +295,8 @@ class GenerationController(QObject):
         timeline = self.editor.timeline
         if result.duration is not None:
             estimate = result.duration
+            from amd_core.duration.model import CLASS_FRAMES  # torch: loaded with the model by now
+
             classes = getattr(estimate, "class_frames", CLASS_FRAMES)
             distribution = list(zip(np.asarray(classes).tolist(), np.asarray(estimate.probabilities).tolist()))
             timeline.set_prediction(index, estimate.frames, distribution)

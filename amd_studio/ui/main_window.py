@@ -47,6 +47,7 @@ from amd_studio.ui.worker import GeneratorHolder, LoadedModel, WorkerThread
 
 class MainWindow(QMainWindow):
     motion_changed = Signal(object)  # the TimelineMotion, each time `refresh_motion` rebuilds it
+    first_painted = Signal()  # the window is on screen: the model starts loading behind it
 
     def __init__(
         self,
@@ -167,7 +168,8 @@ class MainWindow(QMainWindow):
     def _build_status_bar(self) -> None:
         self.model_label = QLabel()
         self.model_label.setObjectName("modelLabel")
-        self._show_model(f"{self.model_name} (loads on first Generate)")
+        self._show_model(f"{self.model_name} (loads once the window is open)")
+        self._painted = False
         self.stall_label = QLabel("")
         self.statusBar().addPermanentWidget(self.stall_label)
         self.statusBar().addPermanentWidget(self.model_label)
@@ -645,6 +647,18 @@ class MainWindow(QMainWindow):
                        for text, keys in SHORTCUTS.values() if keys)
         QMessageBox.information(self, "Keyboard shortcuts", f"<table cellspacing=4>{rows}</table>")
 
+    def paintEvent(self, event) -> None:
+        super().paintEvent(event)
+        if not self._painted:
+            self._painted = True
+            QTimer.singleShot(0, self._on_first_paint)  # once this paint is on screen
+
+    def _on_first_paint(self) -> None:
+        self.first_painted.emit()
+        if self.loaded_model is None and self.isVisible():  # not for a window closed meanwhile
+            self._show_model(f"{self.model_name} (loading…)")
+            self.generation.preload_model()
+
     # ----- closing
     def showEvent(self, event) -> None:
         super().showEvent(event)
@@ -663,6 +677,7 @@ class MainWindow(QMainWindow):
         if not self.files.confirm_discard():
             event.ignore()
             return
+        self._prediction_timer.stop()  # no new job on a closing window
         self.generation.shutdown()
         self._finish_posing()
         self.music.shutdown()

@@ -11,7 +11,7 @@ and the lane stays empty.
 
 from __future__ import annotations
 
-from PySide6.QtCore import QObject, Signal, Slot
+from PySide6.QtCore import QObject
 from PySide6.QtWidgets import QFileDialog
 
 from amd_core.audio.loading import SUPPORTED_SUFFIXES
@@ -21,33 +21,16 @@ from amd_studio.ui.audio_lane import AudioLane
 from amd_studio.ui.audio_player import AudioPlayer
 from amd_studio.ui.generation_plan import song_start_frame
 from amd_studio.ui.music_panel import MusicPanel
-from amd_studio.ui.worker import WorkerThread
 
 
-class SongLoader(QObject):
-    """Reads and analyses one song off the GUI thread; reports by queued signals."""
-
-    loaded = Signal(str, object)  # path, SongAnalysis
-    failed = Signal(str, str)  # path, message
-    finished = Signal(bool)
-
-    def __init__(self, path: str):
-        super().__init__()
-        self.path = path
-
-    def cancel(self) -> None:
-        """Nothing to interrupt inside librosa: the result of a replaced song is ignored."""
-
-    @Slot()
-    def run(self) -> None:
-        try:
-            self.loaded.emit(self.path, SongAnalysis.load(self.path))
-        except AmdError as error:
-            self.failed.emit(self.path, str(error))
-        except Exception as error:  # noqa: BLE001 - a decoder failing in an unforeseen way
-            self.failed.emit(self.path, f"{type(error).__name__}: {error}")
-        finally:
-            self.finished.emit(False)
+def analyse_song(path: str, token: int) -> tuple[int, str, SongAnalysis | None, str]:
+    """Read and analyse one song (on a worker thread): (token, path, analysis or None, problem)."""
+    try:
+        return token, path, SongAnalysis.load(path), ""
+    except AmdError as error:
+        return token, path, None, str(error)
+    except Exception as error:  # noqa: BLE001 - a decoder failing in an unforeseen way
+        return token, path, None, f"{type(error).__name__}: {error}"
 
 
 class MusicControls(QObject):
@@ -67,7 +50,11 @@ class MusicControls(QObject):
         self.song: SongAnalysis | None = None
         self._song_path: str | None = None
         self._timeline = None
-        self._loading: WorkerThread | None = None
+        # The analysis in flight (superqt's worker) and its token: a newer song, an undo or an
+        # opened project abandons it without waiting (librosa cannot be interrupted), and
+        # its late result, carrying an old token, is dropped.
+        self._analysis = None
+        self._token = 0
 
         menu = window.menuBar().addMenu("&Music")
         menu.addAction("Add &song…", self.choose_song)
@@ -115,12 +102,12 @@ class MusicControls(QObject):
 
     @property
     def loading(self) -> bool:
-        return self._loading is not None and self._loading.running
+        return self._analysis is not None
 
     def shutdown(self) -> None:
-        if self._loading is not None:
-            self._loading.stop()
-            self._loading = None
+        """Abandon the analysis in flight: never waited for on the interface thread."""
+        self._token += 1
+        self._analysis = None
 
     def _load(self, path: str | None) -> None:
         self._song_path = path
@@ -129,16 +116,22 @@ class MusicControls(QObject):
         if path is None:
             return
         self.window.statusBar().showMessage(f"Analysing the song {path}…", 5000)
-        loader = SongLoader(path)
-        loader.loaded.connect(self._on_loaded)
-        loader.failed.connect(self._on_failed)
-        self._loading = WorkerThread(loader, self)
-        self._loading.thread.setObjectName("song analysis")
-        self._loading.start()
+        from superqt.utils import create_worker  # a one-off call with a result: superqt's worker fits
 
-    def _on_loaded(self, path: str, song: SongAnalysis) -> None:
-        if path == self._song_path:  # not replaced while it was being analysed
+        # a bound slot of this QObject: the result arrives queued, on the GUI thread
+        self._analysis = create_worker(analyse_song, path, self._token, _start_thread=False)
+        self._analysis.returned.connect(self._on_analysed)
+        self._analysis.start()
+
+    def _on_analysed(self, result: tuple[int, str, SongAnalysis | None, str]) -> None:
+        token, path, song, problem = result
+        if token != self._token:
+            return  # replaced, undone or another project opened meanwhile
+        self._analysis = None
+        if song is not None:
             self._show(song)
+        else:
+            self._on_failed(path, problem)
 
     def _on_failed(self, path: str, message: str) -> None:
         if path == self._song_path:

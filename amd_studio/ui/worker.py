@@ -41,10 +41,18 @@ def checkpoint_loader(model: str, steps: int | None = None) -> GeneratorFactory:
     """A factory loading checkpoint `model` (name or folder) with `steps` sampling steps."""
 
     def load() -> LoadedModel:
+        import os
+
+        import torch
+
         from amd_core.checkpoint import load_checkpoint
         from amd_core.diffusion.sampler import preferred_dtype
         from amd_core.generation.generator import Generator
 
+        # Every core but one, so painting and input never queue behind the model: on a 2-core
+        # machine two model threads plus the GUI thread and Mesa's rasteriser thrash, and a
+        # sampling step then takes several times longer than on one thread.
+        torch.set_num_threads(max(1, (os.cpu_count() or 2) - 1))
         checkpoint = load_checkpoint(model)
         # bfloat16 where the CPU runs it natively: about twice as fast for nearly the same motion.
         settings = {"dtype": preferred_dtype("cpu")}
@@ -274,7 +282,15 @@ def _placed_preview(prefix: np.ndarray, preview: np.ndarray) -> np.ndarray:
 
 
 class WorkerThread:
-    """A QThread running one worker; `stop()` cancels and joins (never leaves a thread alive)."""
+    """A QThread running one worker; `stop()` cancels and joins (never leaves a thread alive).
+
+    Generation, duration prediction and posing keep this hand-made thread rather than superqt's
+    workers (which the one-off model loading and song analysis use): each needs its own typed
+    signals per event (segment started, progress, finished, failed), a cancel checked between
+    sampling steps, a join when the window closes or a forced refresh needs the pose now, and a
+    thread of its own: superqt's run on Qt's global pool, as many threads as cores (two here),
+    where a job of minutes would hold back the short ones.
+    """
 
     def __init__(self, worker: GenerationWorker | PredictionWorker, parent: QObject | None = None):
         self.worker = worker

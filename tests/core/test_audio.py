@@ -79,6 +79,19 @@ def test_silent_missing_and_unsupported_audio_get_clear_errors(tmp_path):
         load_audio(broken)
 
 
+def test_an_excerpt_reads_only_its_seconds_and_one_past_the_end_says_how_long_the_song_is(track):
+    path, _ = track
+    whole = load_audio(path)
+    excerpt = load_audio(path, start=2.0, seconds=1.5)
+    rate = whole.sample_rate
+    assert len(excerpt.samples) == int(1.5 * rate)
+    np.testing.assert_allclose(excerpt.samples, whole.samples[2 * rate : 2 * rate + len(excerpt.samples)], atol=1e-4)
+    with pytest.raises(FileFormatError, match=r"starts at 9.00 s but the track is only 6.00 s long"):
+        load_audio(path, start=9.0)
+    with pytest.raises(FileFormatError, match="must start at 0 s or later"):
+        load_audio(path, start=-1.0)
+
+
 def test_motion_beats_are_speed_minima_and_align_score():
     frames = np.arange(200)
     # A joint bouncing with period 20 frames: its speed drops to zero every 10 frames.

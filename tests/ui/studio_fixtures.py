@@ -8,11 +8,12 @@ from pathlib import Path
 
 import pytest
 
-from amd_studio.ui.app import preload_model_libraries
+from amd_studio.ui.app import keep_gpu_compiler_out
 
 # At collection, before any test makes a GL context (these or the renderer's): triton's LLVM,
-# loaded with the text encoder, crashes the process once Mesa's llvmpipe is initialised.
-preload_model_libraries()
+# loaded with the text encoder, crashes the process once Mesa's llvmpipe is initialised; the
+# studio keeps it out, as its entry point does.
+keep_gpu_compiler_out()
 
 SAMPLING_STEPS = 4
 

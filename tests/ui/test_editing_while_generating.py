@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -84,7 +85,11 @@ def test_a_duration_changed_while_generating_leaves_the_segment_stale(make_studi
 def test_model_loading_is_reported_from_the_gui_thread(make_studio, qtbot, loaded_model):
     from PySide6.QtCore import Qt
 
-    window = make_studio(first_with_two_takes(), holder=GeneratorHolder(lambda: loaded_model))
+    def slow_load():
+        time.sleep(2)  # still loading behind the window when Generate asks for it
+        return loaded_model
+
+    window = make_studio(first_with_two_takes(), holder=GeneratorHolder(slow_load))
     seen = []
     # A direct connection runs where emit() is called: the controller must only emit (and so
     # only touch the status bar) on the GUI thread, whatever thread the worker's signal came from.
@@ -101,6 +106,9 @@ class NaNResults:
     """A generator whose finished segments hold NaN (its own checks let them through)."""
 
     steps = 1
+
+    def sampling_defaults(self) -> dict:  # read by the inspector once the model has loaded
+        return {"steps": 1, "guidance": 1.0, "sampler": "ddim"}
 
     def generate_segment(self, request, previous, index, before=None):
         from amd_core.generation.requests import SegmentResult
