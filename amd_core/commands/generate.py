@@ -37,6 +37,10 @@ from amd_core.skeleton_profiles.profiles import RIGS
 
 OUTPUT_SUFFIXES = (".bvh", ".glb", ".fbx", ".npy", ".amdproj")
 MUSIC_ONLY_PROMPT = "a person dances to the music"
+# Sampling steps of a dance when the music model stores none: the dance model was evaluated at
+# 20, and with beat guidance 20 steps follow real songs as well as 50 (Beat Align Score on the
+# validation songs within 0.05 of it), in less than half the time.
+MUSIC_STEPS = 20
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -54,7 +58,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--frames", nargs="+", default=["auto"], metavar="N|auto",
                         help="frames per segment (40..196 at 20 fps) or 'auto'; one value for all or one per prompt")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first segment; segment i uses seed+i")
-    parser.add_argument("--steps", type=int, default=None, help="sampling steps per segment (default: the model's, 50)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help=f"sampling steps per segment (default: the model's, 50; with --music {MUSIC_STEPS} "
+                             "unless the music model stores its own)")
     parser.add_argument("--guidance", type=float, default=None,
                         help="classifier-free guidance weight (default: the model's; the paper's is 2.5)")
     parser.add_argument("--guidance-mode", choices=GUIDANCE_MODES, default=None,
@@ -130,7 +136,7 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
         if song is not None:  # the excerpt danced to, frame 0 at second 0, for the DCC's timeline
             from amd_core.export.audio import write_song_excerpt
 
-            wav = write_song_excerpt(path.with_suffix(".wav"), song, args.start, stitched.frames / 20)
+            wav = write_song_excerpt(path.with_suffix(".wav"), song, 0.0, stitched.frames / 20)
             print(f"wrote {wav}: the song's excerpt ({args.start:g} s on, {stitched.frames / 20:.1f} s)")
     elif suffix == ".npy":
         np.save(path, posed.joints().astype(np.float32))
@@ -219,8 +225,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"note: {note}")
         from amd_core.audio.loading import load_audio
 
-        args.song_audio = load_audio(args.music)
-        requests, dance = dance_requests(args.song_audio, args.start, args.seconds, args.prompts or None, args.seed,
+        if args.start < 0:
+            raise InvalidInputError(f"--start must be >= 0 seconds, got {args.start}")
+        if args.seconds is not None and args.seconds <= 0:
+            raise InvalidInputError(f"--seconds must be positive, got {args.seconds}")
+        args.song_audio = load_audio(args.music, start=args.start, seconds=args.seconds)  # the excerpt alone
+        requests, dance = dance_requests(args.song_audio, 0.0, None, args.prompts or None, args.seed,
                                          beat_guidance=args.beat_guidance)
         args.frames = [str(r.frames) for r in requests]
     elif not args.prompts:
@@ -234,9 +244,21 @@ def run(args: argparse.Namespace) -> int:
         requests = [SegmentRequest(p, f, args.seed + i, mark=m)
                     for i, (p, f, m) in enumerate(zip(args.prompts, frames, marks))]
 
-    checkpoint = load_checkpoint(args.model)
+    # A dance from music alone embeds no prompt: the text encoder's seconds of loading are skipped.
+    music_only = args.music is not None and not args.prompts
+    checkpoint = load_checkpoint(args.model, load_text_encoder=not music_only)
+    if music_only:
+        from dataclasses import replace
+
+        from amd_core.text.unloaded import UnloadedTextEncoder
+
+        checkpoint = replace(checkpoint, text_encoder=UnloadedTextEncoder(
+            checkpoint.config.text_encoder, checkpoint.model.config.text_dim))
+    steps = args.steps
+    if steps is None and args.music is not None and "steps" not in (checkpoint.config.diffusion or {}):
+        steps = MUSIC_STEPS
     generator = Generator.from_checkpoint(
-        checkpoint, steps=args.steps, guidance=args.guidance, sampler=args.sampler,
+        checkpoint, steps=steps, guidance=args.guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
         dtype=sampling_dtype(args.precision))
     for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
