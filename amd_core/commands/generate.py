@@ -72,6 +72,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--smoothing", type=float, default=None,
                         help="temporal low-pass of each generated segment, a Gaussian's sigma in frames "
                              "(0 = off; default: the model's, 1 frame for the default model)")
+    parser.add_argument("--variation", type=float, default=None, metavar="NOISE",
+                        help="condition noise over the noisiest sampling steps (CADS), 0..4: how far two seeds "
+                             "of one prompt differ (0 = off; default: the model's)")
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
@@ -260,6 +263,7 @@ def run(args: argparse.Namespace) -> int:
     generator = Generator.from_checkpoint(
         checkpoint, steps=steps, guidance=args.guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
+        condition_noise=args.variation,
         dtype=sampling_dtype(args.precision))
     for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
         familiarity = generator.familiarity(prompt)

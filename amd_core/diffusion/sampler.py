@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Callable, Iterator
@@ -132,6 +133,31 @@ class _Plan:
     known: torch.Tensor | None         # (B, F, C) bool, inpainted entries
     known_values: torch.Tensor | None  # (B, F, C) float32
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
+    condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
+
+
+# Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding
+# is blended with Gaussian noise, fully at t/T >= CADS_FULL and fading out by t/T <= CADS_NONE,
+# then rescaled to the embedding's own mean and spread. The network then lays out the coarse
+# motion from a condition that differs per seed, and the clean prompt shapes the rest: a model
+# that learnt one mean motion per caption (two seeds of a wave 2-5 cm apart) draws distinct takes.
+CADS_NONE, CADS_FULL = 0.6, 0.9
+
+
+def condition_annealing(t: int, total: int) -> float:
+    """CADS's gamma at timestep t of `total`: 1 keeps the text, 0 replaces it by noise."""
+    share = t / max(total - 1, 1)
+    return float(min(max((CADS_FULL - share) / (CADS_FULL - CADS_NONE), 0.0), 1.0))
+
+
+def noised_text(cond: DenoiserCondition, gamma: float, scale: float, generator: torch.Generator | None) -> DenoiserCondition:
+    """`cond` with its text embeddings annealed toward noise (CADS), statistics kept per row."""
+    text = cond.text.float()
+    noise = torch.randn(text.shape, generator=generator, device=text.device)
+    mean, std = text.mean(-1, keepdim=True), text.std(-1, keepdim=True)
+    mixed = gamma ** 0.5 * text + scale * (1.0 - gamma) ** 0.5 * std * noise
+    mixed = (mixed - mixed.mean(-1, keepdim=True)) / mixed.std(-1, keepdim=True).clamp_min(1e-8) * std + mean
+    return dataclasses.replace(cond, text=mixed.to(cond.text.dtype))
 
 
 def sample_progressive(
@@ -150,6 +176,7 @@ def sample_progressive(
     noise: torch.Tensor | None = None,
     guidance_mode: str = DEFAULT_GUIDANCE_MODE,
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    condition_noise: float = 0.0,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
@@ -168,6 +195,8 @@ def sample_progressive(
         raise InvalidInputError(f"unknown guidance mode {guidance_mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
     if not eta >= 0.0:
         raise InvalidInputError(f"DDIM eta must be >= 0, got {eta}")
+    if not (isinstance(condition_noise, (int, float)) and 0.0 <= condition_noise <= 4.0):
+        raise InvalidInputError(f"the condition noise (CADS) must lie in 0..4, got {condition_noise!r}")
     schedule = schedule or GaussianSchedule()
     timesteps = schedule.timesteps(steps)
     device = cond.text.device
@@ -181,7 +210,7 @@ def sample_progressive(
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
-                 generator, known, known_values, correction)
+                 generator, known, known_values, correction, float(condition_noise))
     return _loop(plan, noise.to(torch.float32))
 
 
@@ -200,7 +229,12 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
         with torch.inference_mode():
             t_batch = torch.full((batch,), t, dtype=torch.long, device=device)
             with _autocast(device, plan.dtype):
-                x0 = guided(x, t_batch)
+                gamma = condition_annealing(t, plan.schedule.num_timesteps) if plan.condition_noise > 0 else 1.0
+                if gamma < 1.0:
+                    annealed = noised_text(plan.cond, gamma, plan.condition_noise, plan.generator)
+                    x0 = GuidedDenoiser.prepare(model, annealed, plan.guidance, plan.guidance_mode)(x, t_batch)
+                else:
+                    x0 = guided(x, t_batch)
             x0 = x0.float() * valid
             if plan.correction is not None:
                 x0 = plan.correction(x0) * valid

@@ -42,7 +42,8 @@ from amd_core.text.encoder import TextEncoder
 
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
-SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing")
+SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
+                     "condition_noise")
 
 
 class Generator:
@@ -65,6 +66,7 @@ class Generator:
         seam: str = DEFAULT_SEAM,
         seam_frames: int = SEAM_FRAMES,
         smoothing: float = 0.0,
+        condition_noise: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -99,6 +101,11 @@ class Generator:
         self.seam = check_seam(seam)
         self.seam_frames = seam_frames
         self.smoothing = float(smoothing)
+        # CADS noise on the prompt's embedding over the noisiest steps (amd_core.diffusion.sampler):
+        # what makes two seeds of one prompt two different takes.
+        if not (isinstance(condition_noise, (int, float)) and 0.0 <= condition_noise <= 4.0):
+            raise InvalidInputError(f"the condition noise (CADS) must lie in 0..4, got {condition_noise!r}")
+        self.condition_noise = float(condition_noise)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -226,6 +233,7 @@ class Generator:
         for last in sample_progressive(
             self.model, cond, cond.frames, steps, guidance, sampler, generator,
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
+            condition_noise=self.condition_noise,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
