@@ -98,6 +98,8 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=1, help="timelines per setting (different seeds)")
     parser.add_argument("--methods", nargs="+", default=list(SEAM_METHODS), choices=SEAM_METHODS)
     parser.add_argument("--modes", nargs="+", default=list(GUIDANCE_MODES), choices=GUIDANCE_MODES)
+    parser.add_argument("--plant-feet", nargs="+", type=float, default=[None], metavar="SHARE",
+                        help="planted-foot slip taken out of the root's travel, one row per value (default: the model's)")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -109,25 +111,24 @@ def main() -> int:
     prompts = [PROMPTS[i % len(PROMPTS)] for i in range(args.segments)]
     print(f"model {checkpoint.name} ({checkpoint.content_hash[:8]}), {args.segments} segments x {args.frames} frames, "
           f"{args.steps} steps, sampler {args.sampler or 'the model default'}, {args.seeds} timeline(s) per row")
-    header = (f"{'seam':<12} {'guidance':<10} {'peak jerk':>10} {'x real':>7} {'worst':>7} "
+    header = (f"{'seam':<12} {'guidance':<10} {'feet':>5} {'peak jerk':>10} {'x real':>7} {'worst':>7} "
               f"{'mid-segment':>11} {'foot pop cm':>12} {'p99 inside':>11} {'sliding':>8} {'s/segment':>10}")
     print(header)
     print("-" * len(header))
-    for method in args.methods:
-        for mode in args.modes:
-            generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance, seam=method,
-                                                  guidance_mode=mode, sampler=args.sampler, eta=args.eta,
-                                                  dtype=preferred_dtype("cpu"))
-            rows, started = [], time.perf_counter()
-            for seed in range(args.seeds):
-                requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
-                results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
-                rows.append(measure(results))
-            seconds = (time.perf_counter() - started) / (args.segments * args.seeds)
-            mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
-            print(f"{method:<12} {mode:<10} {mean['peak_jerk']:>10.0f} {mean['peak_jerk'] / real.mean():>7.2f} "
-                  f"{max(r['worst_jerk'] for r in rows):>7.0f} {mean['middle_jerk']:>11.0f} {100 * mean['foot_pop']:>12.1f} "
-                  f"{100 * mean['foot_p99_inside']:>11.1f} {100 * mean['sliding']:>7.1f}% {seconds:>10.2f}")
+    for method, mode, feet in ((m, g, f) for m in args.methods for g in args.modes for f in args.plant_feet):
+        generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance, seam=method,
+                                              guidance_mode=mode, sampler=args.sampler, eta=args.eta,
+                                              plant_feet=feet, dtype=preferred_dtype("cpu"))
+        rows, started = [], time.perf_counter()
+        for seed in range(args.seeds):
+            requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
+            results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
+            rows.append(measure(results))
+        seconds = (time.perf_counter() - started) / (args.segments * args.seeds)
+        mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+        print(f"{method:<12} {mode:<10} {generator.plant_feet:>5.2f} {mean['peak_jerk']:>10.0f} {mean['peak_jerk'] / real.mean():>7.2f} "
+              f"{max(r['worst_jerk'] for r in rows):>7.0f} {mean['middle_jerk']:>11.0f} {100 * mean['foot_pop']:>12.1f} "
+              f"{100 * mean['foot_p99_inside']:>11.1f} {100 * mean['sliding']:>7.1f}% {seconds:>10.2f}")
     return 0
 
 

@@ -44,8 +44,9 @@ MUSIC_STEPS = 20
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from amd_core.diffusion.guidance import GUIDANCE_MODES
-    from amd_core.generation.baselines import MODES
+    # torch-free names: the parser is built for every `amd` command, and torch takes seconds to import
+    from amd_core.generation.sampling_choice import GENERATION_MODES as MODES
+    from amd_core.generation.sampling_choice import GUIDANCE_MODES
     from amd_core.generation.seams import SEAM_METHODS
 
     parser = subparsers.add_parser(
@@ -75,6 +76,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--variation", type=float, default=None, metavar="NOISE",
                         help="condition noise over the noisiest sampling steps (CADS), 0..4: how far two seeds "
                              "of one prompt differ (0 = off; default: the model's)")
+    parser.add_argument("--plant-feet", type=float, default=None, metavar="SHARE",
+                        help="take this share (0..1) of a planted foot's slip out of the root's travel "
+                             "(0 = the model's own travel; default: the model's)")
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
@@ -198,8 +202,6 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from amd_core.checkpoint import load_checkpoint
-    from amd_core.generation.baselines import generate_compound
-    from amd_core.generation.generator import Generator
     from amd_core.generation.requests import SegmentRequest, SegmentResult
     from amd_core.generation.stitching import stitch
 
@@ -215,9 +217,11 @@ def run(args: argparse.Namespace) -> int:
         from amd_core.export.fbx import require_blender
 
         require_blender()  # before minutes of generation, not after
-    dance = None
+    dance = analysis = None
     if args.music is not None:
-        from amd_core.generation.dance import dance_requests
+        from amd_core.audio.background import music_features_in_background
+        from amd_core.generation.dance import DancePlan
+        from amd_core.motion_format import FPS
 
         if args.mode != "amd":
             raise InvalidInputError(f"--music generates with the AMD model itself; drop --mode {args.mode}")
@@ -233,9 +237,9 @@ def run(args: argparse.Namespace) -> int:
         if args.seconds is not None and args.seconds <= 0:
             raise InvalidInputError(f"--seconds must be positive, got {args.seconds}")
         args.song_audio = load_audio(args.music, start=args.start, seconds=args.seconds)  # the excerpt alone
-        requests, dance = dance_requests(args.song_audio, 0.0, None, args.prompts or None, args.seed,
-                                         beat_guidance=args.beat_guidance)
-        args.frames = [str(r.frames) for r in requests]
+        plan = DancePlan.of(args.song_audio, 0.0, None, args.prompts or None)
+        # analysed in a child process while torch imports and the model loads here
+        analysis = music_features_in_background(plan.excerpt, FPS, plan.frames)
     elif not args.prompts:
         raise InvalidInputError("give at least one prompt, or a song with --music SONG")
     else:
@@ -246,6 +250,11 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidInputError(f"--to steers the AMD model itself; the {args.mode} baseline cannot follow marks")
         requests = [SegmentRequest(p, f, args.seed + i, mark=m)
                     for i, (p, f, m) in enumerate(zip(args.prompts, frames, marks))]
+
+    # torch once the song's analysis has forked off (librosa's imports take a second longer with
+    # torch loaded)
+    from amd_core.generation.baselines import generate_compound
+    from amd_core.generation.generator import Generator
 
     # A dance from music alone embeds no prompt: the text encoder's seconds of loading are skipped.
     music_only = args.music is not None and not args.prompts
@@ -263,8 +272,11 @@ def run(args: argparse.Namespace) -> int:
     generator = Generator.from_checkpoint(
         checkpoint, steps=steps, guidance=args.guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
-        condition_noise=args.variation,
+        condition_noise=args.variation, plant_feet=args.plant_feet,
         dtype=sampling_dtype(args.precision))
+    if analysis is not None:
+        requests, dance = plan.requests(analysis(), args.seed, args.beat_guidance)
+        args.frames = [str(r.frames) for r in requests]
     for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
         familiarity = generator.familiarity(prompt)
         if familiarity is not None and familiarity.warning():

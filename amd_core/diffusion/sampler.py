@@ -142,12 +142,29 @@ class _Plan:
 # motion from a condition that differs per seed, and the clean prompt shapes the rest: a model
 # that learnt one mean motion per caption (two seeds of a wave 2-5 cm apart) draws distinct takes.
 CADS_NONE, CADS_FULL = 0.6, 0.9
+# With few steps each one is a long jump: two of six spent on a noised prompt leave a
+# continuation too little to recover its own prompt (a walk after a walk then stands), so
+# below this many steps the noise is scaled down in proportion.
+CADS_STEPS = 20
+
+
+def effective_condition_noise(condition_noise: float, steps: int) -> float:
+    """The CADS noise scale used at `steps` sampling steps."""
+    return float(condition_noise) * min(1.0, steps / CADS_STEPS)
 
 
 def condition_annealing(t: int, total: int) -> float:
     """CADS's gamma at timestep t of `total`: 1 keeps the text, 0 replaces it by noise."""
     share = t / max(total - 1, 1)
     return float(min(max((CADS_FULL - share) / (CADS_FULL - CADS_NONE), 0.0), 1.0))
+
+
+def annealed_steps(steps: int, condition_noise: float, schedule: GaussianSchedule | None = None) -> int:
+    """How many of the first sampling steps see an annealed (noised) prompt: 0 without CADS."""
+    if effective_condition_noise(condition_noise, steps) <= 0:
+        return 0
+    schedule = schedule or GaussianSchedule()
+    return sum(condition_annealing(t, schedule.num_timesteps) < 1.0 for t in schedule.timesteps(steps))
 
 
 def noised_text(cond: DenoiserCondition, gamma: float, scale: float, generator: torch.Generator | None) -> DenoiserCondition:
@@ -210,7 +227,7 @@ def sample_progressive(
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
-                 generator, known, known_values, correction, float(condition_noise))
+                 generator, known, known_values, correction, effective_condition_noise(condition_noise, steps))
     return _loop(plan, noise.to(torch.float32))
 
 

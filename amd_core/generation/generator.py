@@ -22,8 +22,9 @@ import numpy as np
 import torch
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES
-from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, sample_progressive
+from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, annealed_steps, sample_progressive
 from amd_core.errors import CheckpointError, InvalidInputError
+from amd_core.generation.foot_guidance import plant_feet
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
@@ -43,7 +44,7 @@ from amd_core.text.encoder import TextEncoder
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
 SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
-                     "condition_noise")
+                     "condition_noise", "plant_feet")
 
 
 class Generator:
@@ -67,6 +68,7 @@ class Generator:
         seam_frames: int = SEAM_FRAMES,
         smoothing: float = 0.0,
         condition_noise: float = 0.0,
+        plant_feet: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -106,6 +108,10 @@ class Generator:
         if not (isinstance(condition_noise, (int, float)) and 0.0 <= condition_noise <= 4.0):
             raise InvalidInputError(f"the condition noise (CADS) must lie in 0..4, got {condition_noise!r}")
         self.condition_noise = float(condition_noise)
+        if not (isinstance(plant_feet, (int, float)) and 0.0 <= plant_feet <= 1.0):
+            raise InvalidInputError(f"plant_feet must lie in 0..1 (0 = off, 1 = no slip left), got {plant_feet!r}")
+        # How much of a planted foot's slip comes out of the root's travel (amd_core.generation.foot_guidance).
+        self.plant_feet = float(plant_feet)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -283,12 +289,15 @@ class Generator:
                 yield SegmentResult(index, request.prompt, request.seed, frames, item, duration, extra=extra)
 
     def _finished_rows(self, previous: SegmentResult | None, rows: np.ndarray) -> np.ndarray:
-        """The sampled rows joined to the previous segment (the seam method) and low-passed."""
+        """The sampled rows joined to the previous segment (the seam method), low-passed and with
+        their planted feet's slip taken out of the root's travel."""
         joined = previous is not None and self.past_frames > 0
         if joined and self.seam == "inertialize":
             rows = inertialize(previous.features, rows, self.seam_frames)
         if self.smoothing > 0:
             rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
+        if self.plant_feet > 0:
+            rows = plant_feet(rows, self.plant_feet)
         return rows
 
     def _with_beat_guidance(self, request: SegmentRequest, frames: int, correction):
@@ -316,8 +325,11 @@ class Generator:
         if before is None:
             before = previous.features[:, :4] if previous is not None else np.zeros((0, 4))
         path = smooth_path(request.path) if request.path is not None else None
-        return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path,
-                            pace_steps=max(2, round(0.1 * self.steps)))
+        steps = self.steps if request.sampling.steps is None else request.sampling.steps
+        # The pace is read off the model's own estimates before the guidance starts: a tenth of
+        # the steps, and never while the prompt is still annealed (noise says nothing of its pace).
+        pace_steps = max(2, round(0.1 * steps), annealed_steps(steps, self.condition_noise) + 1)
+        return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path, pace_steps=pace_steps)
 
     def _sample_with_prefix(self, request: SegmentRequest, frames: int, previous: SegmentResult,
                             index: int, correction=None) -> Iterator[Progress | np.ndarray]:

@@ -70,3 +70,13 @@ def test_two_takes_of_the_shipped_model_lie_further_apart_with_condition_noise()
         return take_distance_cm(*takes)
 
     assert takes_apart(1.0) > 1.5 * takes_apart(0.0)
+
+
+def test_few_steps_get_less_condition_noise_and_marks_read_the_pace_after_the_annealed_steps():
+    from amd_core.diffusion.sampler import annealed_steps, effective_condition_noise
+
+    assert effective_condition_noise(1.5, 50) == 1.5 and effective_condition_noise(1.5, 20) == 1.5
+    assert effective_condition_noise(1.5, 6) == pytest.approx(0.45)
+    assert annealed_steps(50, 0.0) == 0
+    # of 50 evenly spaced steps from t = 999 down, those above t/T = 0.6 see a noised prompt
+    assert annealed_steps(50, 1.5) == 20

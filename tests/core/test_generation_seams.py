@@ -133,8 +133,9 @@ def test_smoothing_takes_the_tremor_out_and_keeps_the_motion(default_checkpoint)
     from amd_core.evaluation.seams import jerk_magnitude
     from amd_core.generation.seams import smooth_rows
 
-    raw = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=0.0))
-    smooth = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=1.0))
+    # the feet planted in neither: the contacts the low-pass softens would move the root otherwise
+    raw = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=0.0, plant_feet=0.0))
+    smooth = _results(Generator.from_checkpoint(default_checkpoint, steps=STEPS, smoothing=1.0, plant_feet=0.0))
     raw_joints, smooth_joints = stitch(raw).joints, stitch(smooth).joints
     assert np.median(jerk_magnitude(smooth_joints)) < 0.5 * np.median(jerk_magnitude(raw_joints))
     # the walk still travels as far, the hand still goes as high
