@@ -27,7 +27,7 @@ from amd_core.skeleton import FOOT_JOINTS, NUM_JOINTS
 CONTACT_FROM, CONTACT_FULL = 0.3, 0.7  # contact channel value where the correction starts / is full
 SLIP_SMOOTHING = 1.5   # frames (Gaussian sigma): contacts switching on and off must not kink the root
 STANCE_SPEED = 0.005   # metres per frame (0.1 m/s): how much faster a foot may move and still count as the stance
-KEEP_PACE = 0.8        # the share of its own travel a segment keeps, whatever its feet say
+KEEP_PACE = 0.9        # the share of its own travel a segment keeps, whatever its feet say
 TRAVEL_SMOOTHING = 10.0  # frames (Gaussian sigma, half a second): a step's sway is not travel
 FADE_IN_FRAMES = 10    # the first steps join the previous segment's travel (its seam blend): eased in
 

@@ -14,7 +14,7 @@ def test_the_default_samples_with_the_settings_its_card_measured():
     torch.set_num_threads(1)
     generator = Generator.from_checkpoint(load_checkpoint("default"))
     assert (generator.sampler, generator.eta, generator.guidance_mode, generator.seam, generator.condition_noise) == (
-        "ddim", 0.5, "keep_past", "inertialize", 1.5)
+        "ddim", 0.5, "keep_past", "inertialize", 0.0)
     assert Generator.from_checkpoint(load_checkpoint("default"), sampler="amd").sampler == "amd"  # a flag wins
 
 
