@@ -13,12 +13,13 @@ def motion_beats(joints: np.ndarray, smoothing_sigma: float = 5.0) -> np.ndarray
     if joints.ndim != 3 or len(joints) < 3:
         raise InvalidInputError(f"joints must have shape (frames >= 3, J, 3), got {joints.shape}")
     speed = np.linalg.norm(joints[1:] - joints[:-1], axis=-1).mean(axis=-1)
-    # imported here: scipy.signal takes seconds to import, and the studio opens without it
+    # imported here: the studio opens without scipy
     from scipy.ndimage import gaussian_filter1d
-    from scipy.signal import argrelextrema
 
     speed = gaussian_filter1d(speed, smoothing_sigma)
-    return argrelextrema(speed, np.less)[0]
+    # strict local minima, the ends excluded: scipy.signal.argrelextrema(speed, np.less), without
+    # scipy.signal's second of imports
+    return np.flatnonzero((speed[1:-1] < speed[:-2]) & (speed[1:-1] < speed[2:])) + 1
 
 
 def beat_align_score(music_beat_frames: np.ndarray, motion_beat_frames: np.ndarray) -> float:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from amd_core.audio.beat_tracking import track_beats
 from amd_core.audio.loading import Audio
 
 from amd_core.motion_format import MUSIC_DIM as MUSIC_FEATURE_DIM
@@ -64,9 +65,8 @@ def music_features(audio: Audio, fps: float = 20.0, frames: int | None = None) -
         onset_envelope=envelope, sr=rate, hop_length=HOP_LENGTH, win_length=TEMPOGRAM_BINS
     )
     onsets = librosa.onset.onset_detect(onset_envelope=envelope, sr=rate, hop_length=HOP_LENGTH)
-    tempo, beats = librosa.beat.beat_track(
-        onset_envelope=envelope, sr=rate, hop_length=HOP_LENGTH, tightness=100
-    )
+    # librosa's beat tracker, without the seconds librosa.beat spends compiling it
+    tempo, beats = track_beats(envelope, rate, HOP_LENGTH, tightness=100)
     onset_track = np.zeros_like(envelope)
     onset_track[onsets[onsets < len(onset_track)]] = 1.0
 

@@ -201,7 +201,6 @@ def parse_marks(values: list[str] | None, count: int) -> list:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from amd_core.checkpoint import load_checkpoint
     from amd_core.generation.requests import SegmentRequest, SegmentResult
     from amd_core.generation.stitching import stitch
 
@@ -253,6 +252,7 @@ def run(args: argparse.Namespace) -> int:
 
     # torch once the song's analysis has forked off (librosa's imports take a second longer with
     # torch loaded)
+    from amd_core.checkpoint import load_checkpoint
     from amd_core.generation.baselines import generate_compound
     from amd_core.generation.generator import Generator
 

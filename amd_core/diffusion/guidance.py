@@ -22,11 +22,11 @@ from dataclasses import dataclass
 import torch
 
 from amd_core.errors import InvalidInputError
+from amd_core.generation.sampling_choice import GUIDANCE_MODES
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser, DenoiserContext
 
 DEFAULT_GUIDANCE = 2.5
-GUIDANCE_MODES = ("paper", "keep_past")
 DEFAULT_GUIDANCE_MODE = "paper"
 
 

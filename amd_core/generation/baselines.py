@@ -27,9 +27,9 @@ from amd_core.diffusion.sampler import Inpaint
 from amd_core.errors import InvalidInputError
 from amd_core.generation.generator import GenerationItem, Generator
 from amd_core.generation.requests import Progress, SegmentRequest, SegmentResult
+from amd_core.generation.sampling_choice import GENERATION_MODES as MODES
 from amd_core.model.condition import DenoiserCondition
 
-MODES = ("amd", "joint", "interpolation", "fill")
 SEAM_WINDOW_FRACTION = 0.1
 
 

@@ -17,13 +17,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from amd_core.audio.loading import Audio
 from amd_core.errors import InvalidInputError
 from amd_core.generation.requests import SegmentRequest
 from amd_core.motion_format import FPS, MAX_FRAMES, MIN_FRAMES
 DEFAULT_SEGMENT_SECONDS = 6.0
+
+if TYPE_CHECKING:
+    from amd_core.audio.features import MusicAnalysis
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,34 +67,59 @@ def dance_requests(
     Each request carries the beats under it; `beat_guidance` (None: the generator's choice)
     says whether the sampler steers the motion's beats onto them."""
     from amd_core.audio.features import music_features
-    from amd_core.audio.loading import Audio, load_audio
 
-    audio = song if isinstance(song, Audio) else load_audio(Path(song))
-    if start < 0:
-        raise InvalidInputError(f"--start must be >= 0 seconds, got {start}")
-    if seconds is not None and seconds <= 0:
-        raise InvalidInputError(f"--seconds must be positive, got {seconds}")
-    excerpt = audio.excerpt(start, seconds)
-    frames = int(round(excerpt.seconds * FPS))
-    lengths = segment_lengths(frames, int(round(segment_seconds * FPS)))
-    analysis = music_features(excerpt, FPS, frames)
-    if prompts is None or len(prompts) == 0:
-        texts = [""] * len(lengths)
-    elif len(prompts) == 1:
-        texts = list(prompts) * len(lengths)
-    elif len(prompts) == len(lengths):
-        texts = list(prompts)
-    else:
-        raise InvalidInputError(
-            f"the dance has {len(lengths)} segments of about {segment_seconds:g} s; give one prompt for all, "
-            f"one per segment ({len(lengths)}), or none, not {len(prompts)}")
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
-    beats = np.asarray(analysis.beat_frames)
-    requests = [SegmentRequest(text, None, seed + i, music=analysis.features[s:s + n],
-                               beats=tuple(beats[(beats >= s) & (beats < s + n)] - s), beat_guidance=beat_guidance)
-                for i, (text, s, n) in enumerate(zip(texts, starts, lengths))]
-    music = DanceMusic(analysis.features, analysis.beat_frames, analysis.tempo_bpm, tuple(int(s) for s in starts))
-    return requests, music
+    plan = DancePlan.of(song, start, seconds, prompts, segment_seconds)
+    return plan.requests(music_features(plan.excerpt, FPS, plan.frames), seed, beat_guidance)
+
+
+@dataclass(frozen=True, eq=False)
+class DancePlan:
+    """A dance's excerpt, segment lengths and texts, checked before its music is analysed (the
+    analysis takes seconds; `amd generate` runs it while the model loads)."""
+
+    excerpt: Audio
+    lengths: tuple[int, ...]
+    texts: tuple[str, ...]
+
+    @property
+    def frames(self) -> int:
+        return sum(self.lengths)
+
+    @classmethod
+    def of(cls, song, start: float = 0.0, seconds: float | None = None, prompts: Sequence[str] | None = None,
+           segment_seconds: float = DEFAULT_SEGMENT_SECONDS) -> "DancePlan":
+        from amd_core.audio.loading import load_audio
+
+        audio = song if isinstance(song, Audio) else load_audio(Path(song))
+        if start < 0:
+            raise InvalidInputError(f"--start must be >= 0 seconds, got {start}")
+        if seconds is not None and seconds <= 0:
+            raise InvalidInputError(f"--seconds must be positive, got {seconds}")
+        excerpt = audio.excerpt(start, seconds)
+        lengths = segment_lengths(int(round(excerpt.seconds * FPS)), int(round(segment_seconds * FPS)))
+        if prompts is None or len(prompts) == 0:
+            texts = [""] * len(lengths)
+        elif len(prompts) == 1:
+            texts = list(prompts) * len(lengths)
+        elif len(prompts) == len(lengths):
+            texts = list(prompts)
+        else:
+            raise InvalidInputError(
+                f"the dance has {len(lengths)} segments of about {segment_seconds:g} s; give one prompt for all, "
+                f"one per segment ({len(lengths)}), or none, not {len(prompts)}")
+        return cls(excerpt, tuple(lengths), tuple(texts))
+
+    def requests(self, analysis: MusicAnalysis, seed: int = 0, beat_guidance: bool | None = None
+                 ) -> tuple[list[SegmentRequest], DanceMusic]:
+        """One request per segment, with the music and the beats under it, from the excerpt's analysis."""
+        starts = np.concatenate([[0], np.cumsum(self.lengths)[:-1]]).astype(int)
+        beats = np.asarray(analysis.beat_frames)
+        requests = [SegmentRequest(text, None, seed + i, music=analysis.features[s:s + n],
+                                   beats=tuple(beats[(beats >= s) & (beats < s + n)] - s),
+                                   beat_guidance=beat_guidance)
+                    for i, (text, s, n) in enumerate(zip(self.texts, starts, self.lengths))]
+        music = DanceMusic(analysis.features, analysis.beat_frames, analysis.tempo_bpm, tuple(int(s) for s in starts))
+        return requests, music
 
 
 def dance_beat_align_score(joints: np.ndarray, music: DanceMusic) -> float:

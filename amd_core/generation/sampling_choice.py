@@ -25,6 +25,11 @@ SAMPLER_LABELS = {
 MAX_STEPS = 1000  # the diffusion schedule's timesteps: more steps than that do not exist
 MAX_GUIDANCE = 20.0  # far past any useful weight (the paper uses 2.5); beyond it motion explodes
 FIELDS = ("steps", "guidance", "sampler")
+# Named here, torch-free, so `amd generate` lists them without importing torch: what guidance
+# drops for its unconditional branch (amd_core.diffusion.guidance), and AMD itself or one of
+# the paper's compound baselines (amd_core.generation.baselines).
+GUIDANCE_MODES = ("paper", "keep_past")
+GENERATION_MODES = ("amd", "joint", "interpolation", "fill")
 
 
 def check_steps(steps) -> int:

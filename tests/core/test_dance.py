@@ -154,6 +154,21 @@ def test_amd_generate_music_writes_the_dance(dance_model, tmp_path, capsys):
     assert "Beat Align Score" in capsys.readouterr().out
 
 
+def test_the_command_line_is_parsed_and_a_song_planned_without_torch(tmp_path):
+    # torch takes seconds to import: a dance forks its song's analysis off before it does
+    import subprocess
+    import sys
+
+    song = _song(tmp_path / "song.wav", bpm=120, seconds=9.0)
+    code = ("import sys; from amd_core.cli import build_parser; "
+            f"args = build_parser().parse_args(['generate', '--music', {str(song)!r}, '--out', 'dance.bvh']); "
+            "from amd_core.generation.dance import DancePlan; "
+            "plan = DancePlan.of(args.music, 0.5, 8.0); "
+            "print(plan.lengths, 'torch' in sys.modules, 'librosa' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["(160,)", "False", "False"]
+
+
 def test_music_evaluation_scores_dances_against_shuffled_and_real_motion(dataset, dance_model):
     from amd_core.evaluation.music import evaluate_music, music_table
 
