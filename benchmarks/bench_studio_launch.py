@@ -4,8 +4,11 @@ Starts the studio as a user would (its real entry point, `amd_studio.ui.app.main
 Python process with the bundled example project and the default model) on a virtual X
 server, a few times, and prints a table: when the window first painted and, with
 --wait-model, when the model was ready behind it. The clock starts just before the process is
-spawned, so interpreter start-up and every import count. The machine's load average is printed
-with the table: on a loaded machine every figure grows, so compare runs made together.
+spawned, so interpreter start-up and every import count. The studio's own modules are
+byte-compiled first, as an install leaves them (a launch that compiles them from source costs
+a few tenths of a second more). The machine's load average is printed with the table, and the
+CPU seconds each launch used, which a loaded machine inflates less than the wall-clock figures:
+compare runs made together.
 
     .venv/bin/python benchmarks/bench_studio_launch.py [--runs 3] [--model default] [--wait-model]
 """
@@ -13,8 +16,10 @@ with the table: on a loaded machine every figure grows, so compare runs made tog
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,6 +39,7 @@ def main() -> None:
     parser.add_argument("--wait-model", action="store_true", help="also time the model loading behind the window")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds one launch may take")
     args = parser.parse_args()
+    compile_the_studio()
 
     from pyvirtualdisplay import Display
 
@@ -49,6 +55,21 @@ def main() -> None:
     report(rows, args.wait_model)
 
 
+def compile_the_studio() -> None:
+    """Byte-code for the packages the launches import, where it is missing or stale."""
+    import amd_core
+    import amd_studio
+
+    for package in (amd_core, amd_studio):
+        for folder in package.__path__:
+            compileall.compile_dir(folder, quiet=1)
+
+
+def child_cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def launch(args) -> dict:
     """One launch in a fresh process and a fresh settings folder; its timings in seconds."""
     with tempfile.TemporaryDirectory() as folder:
@@ -57,13 +78,15 @@ def launch(args) -> dict:
                    "--autosave-dir", str(Path(folder) / "autosave")]
         if args.wait_model:
             command.append("--wait-model")
+        cpu = child_cpu_seconds()
         started = time.time()
         done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=args.timeout)
+        cpu = child_cpu_seconds() - cpu
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
     if done.returncode != 0 or not lines:
         raise SystemExit(f"the studio did not start (exit {done.returncode}):\n{done.stderr[-3000:]}")
     times = json.loads(lines[-1])
-    return {name: value - started for name, value in times.items()}
+    return {**{name: value - started for name, value in times.items()}, "cpu s": cpu}
 
 
 def child(argv: list[str]) -> None:
@@ -116,7 +139,7 @@ def watch(window, times: dict[str, float], wait_model: bool) -> None:
 
 
 def report(rows: list[dict], wait_model: bool) -> None:
-    columns = ["window created", "first paint"] + (["model ready"] if wait_model else [])
+    columns = ["window created", "first paint"] + (["model ready"] if wait_model else []) + ["cpu s"]
     load = os.getloadavg()[0]
     print(f"\nLaunch of amd-studio to its first paint (s after the process was spawned); "
           f"load average {load:.1f} on {os.cpu_count()} cores")
@@ -126,7 +149,8 @@ def report(rows: list[dict], wait_model: bool) -> None:
         print(f"| {number:3d} | " + " | ".join(f"{row.get(c, float('nan')):14.2f}" for c in columns) + " |")
     best = min(row["first paint"] for row in rows)
     median = sorted(row["first paint"] for row in rows)[len(rows) // 2]
-    print(f"first paint: best {best:.2f} s, median {median:.2f} s")
+    print(f"first paint: best {best:.2f} s, median {median:.2f} s "
+          f"(cpu s counts the whole process, up to its exit{' once the model was ready' if wait_model else ''})")
 
 
 if __name__ == "__main__":

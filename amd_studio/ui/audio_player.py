@@ -7,9 +7,11 @@
 
 The playback clock stays the master (it drives the viewport): the player starts from the
 clock's position, and while playing it is moved back only when it drifts by more than
-`MAX_DRIFT_MS`, since seeking an audio stream on every tick would stutter. Without an audio
-device (a headless machine, Xvfb) or without QtMultimedia's backend, `available` is False and
-the studio carries on in silence.
+`MAX_DRIFT_MS`, since seeking an audio stream on every tick would stutter. QtMultimedia's
+player (a tenth of a second or more to start its backend) is made for the first song, not
+with the window. Without an audio device (a headless machine, Xvfb) or without QtMultimedia's
+backend, `available` is False once a song is set, `problem` says why, and the studio carries
+on in silence.
 """
 
 from __future__ import annotations
@@ -31,7 +33,15 @@ class AudioPlayer(QObject):
         self._output = None
         self._song: Path | None = None
         self._playing = False
+        self._started = False
+        self._volume = 1.0
         self.problem = ""
+
+    def _start(self) -> None:
+        """QtMultimedia's player and output, once (for the first song)."""
+        if self._started:
+            return
+        self._started = True
         try:
             from PySide6.QtMultimedia import QAudioOutput, QMediaDevices, QMediaPlayer
         except ImportError as error:  # the multimedia backend's libraries are missing
@@ -40,6 +50,7 @@ class AudioPlayer(QObject):
         if not QMediaDevices.audioOutputs():
             self.problem = "no sound: this machine has no audio output device"
         self._output = QAudioOutput(self)
+        self._output.setVolume(self._volume)
         self._player = QMediaPlayer(self)
         self._player.setAudioOutput(self._output)
 
@@ -59,14 +70,17 @@ class AudioPlayer(QObject):
     def set_song(self, path: str | Path | None) -> None:
         self._song = Path(path) if path is not None else None
         self._playing = False
+        if self._song is not None:
+            self._start()
         if self._player is None:
             return
         self._player.stop()
         self._player.setSource(QUrl.fromLocalFile(str(self._song)) if self._song else QUrl())
 
     def set_volume(self, volume: float) -> None:
+        self._volume = max(0.0, min(1.0, float(volume)))
         if self._output is not None:
-            self._output.setVolume(max(0.0, min(1.0, float(volume))))
+            self._output.setVolume(self._volume)
 
     def position_ms(self) -> int:
         return int(self._player.position()) if self._player is not None else 0

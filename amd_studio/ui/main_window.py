@@ -655,7 +655,10 @@ class MainWindow(QMainWindow):
 
     def _on_first_paint(self) -> None:
         self.first_painted.emit()
-        if self.loaded_model is None and self.isVisible():  # not for a window closed meanwhile
+        if not self.isVisible():  # a window closed meanwhile
+            return
+        self.plots.build()  # pyqtgraph's import and graphs: after the first frame, not before it
+        if self.loaded_model is None:
             self._show_model(f"{self.model_name} (loading…)")
             self.generation.preload_model()
 

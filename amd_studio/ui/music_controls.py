@@ -68,8 +68,6 @@ class MusicControls(QObject):
         window.selection.changed.connect(lambda: self.panel.show_segment(window.selection.index))
         self.panel.show_segment(window.selection.index)
         self.bind_timeline()
-        if self.player.problem:
-            window.statusBar().showMessage(self.player.problem, 5000)
 
     def bind_timeline(self) -> None:
         """Follow `window.editor.timeline` (again after the document was replaced)."""
@@ -142,6 +140,8 @@ class MusicControls(QObject):
         self.lane.set_song(song)
         self.panel.set_song(song)
         self.player.set_song(song.path if song is not None else None)
+        if song is not None and self.player.problem:  # known once there is a song to play
+            self.window.statusBar().showMessage(self.player.problem, 5000)
 
     def _scrub(self, frame: float) -> None:
         self.window.playback.pause()

@@ -3,12 +3,16 @@
 Each scored seam (`amd_core.evaluation.seam_score`) gets a marker at its frame on top of the
 speed plot, green within the real transitions' range and in the warning colour above it; the
 marker's tooltip gives the number.
+
+The panel is laid out at once, but its graphs (pyqtgraph, most of a second to import and build)
+are made by `build`, which the main window calls once it has painted: until then the panel
+keeps what it is given (the motion, the playhead, the seam scores) and draws it when built.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QFont
 from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
@@ -27,6 +31,7 @@ JOINT_CHOICES = {
     "head": (15,),
 }
 LINE_COLOURS = ((230, 159, 0), (86, 180, 233), (0, 158, 115), (240, 228, 66), (204, 121, 167))
+BACKGROUND = (32, 33, 36)
 
 
 def joint_speeds(joints: np.ndarray, fps: float = FPS) -> np.ndarray:
@@ -37,10 +42,14 @@ def joint_speeds(joints: np.ndarray, fps: float = FPS) -> np.ndarray:
 
 
 class MotionPlots(QWidget):
+    built = Signal()  # the graphs exist now and show what the panel was given
+
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
-        pg.setConfigOptions(antialias=True)
         self._motion: TimelineMotion | None = None
+        self._playhead = 0.0
+        self.seam_scores: list = []
+        self.ready = False
         self.joints_choice = QComboBox()
         self.joints_choice.addItems(list(JOINT_CHOICES))
         self.joints_choice.currentTextChanged.connect(lambda _: self._redraw())
@@ -48,9 +57,38 @@ class MotionPlots(QWidget):
         header.addWidget(QLabel("Speed of"))
         header.addWidget(self.joints_choice)
         header.addStretch(1)
+        # in the graphs' place until they are built: their background, so nothing flashes
+        self.placeholder = QLabel("Drawing the plots…")
+        self.placeholder.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.placeholder.setStyleSheet("background: rgb%s; color: rgb(150, 150, 155);" % (BACKGROUND,))
+        self.setMinimumHeight(210)
+        self._layout = QVBoxLayout(self)
+        self._layout.setContentsMargins(0, 0, 0, 0)
+        self._layout.addLayout(header)
+        self._layout.addWidget(self.placeholder, 1)
 
+    def build(self) -> None:
+        """Make the graphs in the placeholder's place and draw what the panel holds."""
+        if self.ready:
+            return
+        import pyqtgraph as pg
+
+        pg.setConfigOptions(antialias=True)
+        self._lay_out_plots(pg)
+        self._add_items(pg)
+        self._layout.replaceWidget(self.placeholder, self.graphics)
+        self.graphics.show()  # now, not on the next turn of the event loop
+        self.placeholder.deleteLater()
+        self.placeholder = None
+        self.ready = True
+        self._redraw()
+        self.set_playhead(self._playhead)
+        self.built.emit()
+
+    def _lay_out_plots(self, pg) -> None:
+        """The three plots, one above the other, sharing the time axis."""
         self.graphics = pg.GraphicsLayoutWidget()
-        self.graphics.setBackground((32, 33, 36))
+        self.graphics.setBackground(BACKGROUND)
         self.speed = self.graphics.addPlot(row=0, col=0)
         self.contacts = self.graphics.addPlot(row=1, col=0)
         self.height_plot = self.graphics.addPlot(row=2, col=0)
@@ -80,6 +118,9 @@ class MotionPlots(QWidget):
         self.speed.addLegend(offset=(-5, 5))
         self.contacts.getAxis("left").setTicks([[(i + 0.5, JOINT_NAMES[j]) for i, j in enumerate(FOOT_JOINTS)]])
         self.contacts.setYRange(0, len(FOOT_JOINTS), padding=0.05)
+
+    def _add_items(self, pg) -> None:
+        """The playheads, curves and seam markers, made once and updated in place."""
         self.playheads = [pg.InfiniteLine(angle=90, pen=pg.mkPen((255, 70, 70), width=2)) for _ in self.plots]
         for plot, line in zip(self.plots, self.playheads):
             plot.addItem(line, ignoreBounds=True)
@@ -92,12 +133,6 @@ class MotionPlots(QWidget):
         self._height_curve = self.height_plot.plot(pen=pg.mkPen((200, 200, 210), width=1.5))
         self.seam_markers = pg.ScatterPlotItem(size=11, symbol="d", hoverable=True, tip=self._seam_tip)
         self.speed.addItem(self.seam_markers, ignoreBounds=True)
-        self.seam_scores: list = []
-        self.setMinimumHeight(210)
-        layout = QVBoxLayout(self)
-        layout.setContentsMargins(0, 0, 0, 0)
-        layout.addLayout(header)
-        layout.addWidget(self.graphics, 1)
 
     def set_seam_scores(self, scores) -> None:
         """Markers at the scored seams, placed at the top of the speed plot's data."""
@@ -105,6 +140,10 @@ class MotionPlots(QWidget):
         self._place_seam_markers()
 
     def _place_seam_markers(self) -> None:
+        if not self.ready:
+            return  # placed when the graphs are built
+        import pyqtgraph as pg
+
         top = 1.0
         if self._motion is not None and self._motion.frames and self._motion.has_motion.any():
             speeds = joint_speeds(self._motion.joints)[:, list(self.selected_joints())]
@@ -126,15 +165,22 @@ class MotionPlots(QWidget):
         self._redraw()
 
     def set_playhead(self, frame: float) -> None:
+        self._playhead = frame
+        if not self.ready:
+            return
         for line in self.playheads:
             line.setValue(frame / FPS)
 
     @property
     def seam_times(self) -> list[float]:
+        if not self.ready:
+            return []
         return sorted({line.value() for plot, line in self._seam_lines if line.isVisible()})
 
     def _redraw(self) -> None:
         """Update the curves in place (creating items is what makes pyqtgraph slow)."""
+        if not self.ready:
+            return  # drawn when the graphs are built
         motion = self._motion
         if motion is None or motion.frames == 0:
             for curve in self._speed_curves + self._contact_curves + [self._height_curve]:
@@ -163,6 +209,8 @@ class MotionPlots(QWidget):
         self.speed.setXRange(0, max(motion.frames - 1, 1) / FPS, padding=0.01)
 
     def _show_seams(self, seams) -> None:
+        import pyqtgraph as pg
+
         needed = len(seams) * len(self.plots)
         pen = pg.mkPen((160, 160, 160), style=pg.QtCore.Qt.PenStyle.DashLine)
         while len(self._seam_lines) < needed:

@@ -118,6 +118,7 @@ def make_studio(qtbot, no_leaks, loaded_model, tmp_path, monkeypatch):
             window.show()
         with qtbot.waitActive(window):  # keyboard shortcuts go to the active window
             window.activateWindow()
+        qtbot.waitUntil(lambda: window.plots.ready, timeout=10_000)  # built once the window has painted
         windows.append(window)
         return window
 

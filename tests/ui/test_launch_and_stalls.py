@@ -4,15 +4,18 @@ timings are measured by benchmarks/bench_studio_launch.py and bench_studio_stall
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 import threading
 
+import numpy as np
 import pytest
 import soundfile
 
 from amd_core.audio.synthesis import synthesize_music
-from amd_core.timeline import Timeline
+from amd_core.timeline import FPS, Take, Timeline
 from amd_studio.ui.worker import GeneratorHolder
 
 LOAD_TIMEOUT_MS = 60_000
@@ -22,10 +25,71 @@ def test_the_studio_opens_without_importing_the_model_or_analysis_libraries():
     # what the window needs for its first paint; torch, the text encoders, librosa and
     # scipy's signal tools come later, on worker threads
     code = ("import sys; import amd_studio.ui.app, amd_studio.ui.main_window; "
-            "print(' '.join(m for m in ('torch', 'open_clip', 'transformers', 'librosa', 'scipy.signal') "
-            "if m in sys.modules))")
+            "print(' '.join(m for m in ('torch', 'open_clip', 'transformers', 'librosa', 'scipy.signal', "
+            "'pyqtgraph') if m in sys.modules))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert loaded.strip() == ""
+
+
+# The real entry point, watched: what is imported when the window first paints (the bundled
+# example has no song), and when the plots are there. It exits as soon as they are, without
+# waiting for the model behind them.
+WATCHED_LAUNCH = """
+import json, os, sys
+from amd_studio.ui import app
+
+def start(args):
+    window = opened(args)
+    seen = {}
+
+    def painted():
+        seen["pyqtgraph at first paint"] = "pyqtgraph" in sys.modules
+        seen["sound backend at first paint"] = "PySide6.QtMultimedia" in sys.modules  # none without a song
+        seen["plots at first paint"] = window.plots.ready
+
+    def built():
+        seen["plots after"] = window.plots.ready and window.plots.graphics.isVisible()
+        print(json.dumps(seen), flush=True)
+        os._exit(0)
+
+    window.first_painted.connect(painted)
+    window.plots.built.connect(built)
+    return window
+
+opened, app.start = app.start, start
+app.main(["--autosave-dir", sys.argv[1]])
+"""
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="the studio's window needs an X display")
+def test_the_window_paints_before_the_plots_are_built_and_they_follow_by_themselves(tmp_path):
+    env = dict(os.environ, QT_QPA_PLATFORM="xcb", XDG_CONFIG_HOME=str(tmp_path), HF_HUB_OFFLINE="1")
+    done = subprocess.run([sys.executable, "-c", WATCHED_LAUNCH, str(tmp_path / "autosave")], env=env,
+                          capture_output=True, text=True, timeout=120)
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    assert done.returncode == 0 and lines, done.stderr[-2000:]
+    assert json.loads(lines[-1]) == {"pyqtgraph at first paint": False, "sound backend at first paint": False,
+                                     "plots at first paint": False, "plots after": True}
+
+
+def test_the_plots_built_after_the_first_paint_show_what_the_window_had_given_them(make_studio, qtbot):
+    timeline = Timeline()
+    for number, frames in enumerate((60, 40)):
+        timeline.add("a person walks forward", frames=frames)
+        features = np.zeros((frames, 263), np.float32)
+        features[:, 2] = 0.02 * (number + 1)  # forward root speed per frame: a walk, then a faster one
+        features[:, 3] = 0.9
+        timeline.add_take(number, Take(features=features, seed=number, prompt="a person walks forward"))
+    window = make_studio(timeline)  # the motion, playhead and seams were handed over before the graphs existed
+    plots = window.plots
+    assert plots.ready and plots.placeholder is None
+    times, speeds = plots._height_curve.getData()
+    assert len(times) == window.motion.frames == 100
+    np.testing.assert_allclose(speeds, window.motion.joints[:, 0, 1], atol=1e-6)
+    assert plots.seam_times == [60 / FPS]
+    assert [round(point.pos().x() * FPS) for point in plots.seam_markers.points()] == [60]
+    window.playback.seek(30)  # and they follow the playhead from then on
+    assert all(abs(line.value() - 30 / FPS) < 1e-9 for line in plots.playheads)
 
 
 def test_the_window_is_shown_before_the_model_has_loaded_and_says_it_is_loading(make_studio, qtbot, loaded_model):
