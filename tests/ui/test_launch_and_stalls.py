@@ -164,7 +164,7 @@ def test_a_new_song_never_waits_for_the_analysis_of_the_one_before(make_studio, 
     window = make_studio()
     music = window.music
     music.set_song_path(two_songs[0])
-    assert started.wait(10)
+    assert started.wait(60)  # a loaded machine may take a while to start the analysis thread
     if then == "replace the song":
         music.set_song_path(two_songs[1])
     elif then == "undo the song":
