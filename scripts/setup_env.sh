@@ -23,7 +23,9 @@ ensure_system_packages() {
 }
 
 ensure_venv() {
-  if [ ! -x .venv/bin/python ]; then
+  # A set-up stopped half-way can leave a .venv without pip: make it again.
+  if [ ! -x .venv/bin/python ] || ! .venv/bin/python -m pip --version >/dev/null 2>&1; then
+    rm -rf .venv
     python3 -m venv .venv
   fi
   # torch and torchvision are pinned in pyproject.toml to the builds this machine carries.
