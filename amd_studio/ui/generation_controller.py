@@ -21,10 +21,9 @@ from amd_core.stage import StageReport
 from amd_core.timeline import STALE_PAST, SegmentState, Status, Take
 from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, plan_inbetween, segment_path
 from amd_studio.ui.undo import TimelineEditor
-from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
+from amd_studio.ui.worker import PREVIEW_INTERVAL, GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
 
 
-PREVIEW_INTERVAL = 0.1  # seconds between two live previews
 
 
 class GenerationController(QObject):
@@ -284,7 +283,7 @@ class GenerationController(QObject):
         timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
         # A software-rendered view costs tens of ms a frame: show at most 10 previews a second.
         now = time.perf_counter()
-        if now - self._last_preview >= PREVIEW_INTERVAL or step == total:
+        if joints is not None and (now - self._last_preview >= PREVIEW_INTERVAL or step == total):
             self._last_preview = now
             self.preview.emit(joints, timeline.start_frames()[index])
 

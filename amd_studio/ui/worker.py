@@ -9,6 +9,7 @@ first time it is needed, so the window appears at once and never waits for it.
 from __future__ import annotations
 
 import threading
+import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,6 +22,8 @@ from amd_core.errors import AmdError
 from amd_core.features import features_to_joints
 from amd_core.generation.requests import Progress, SegmentResult
 from amd_studio.ui.generation_plan import GenerationPlan
+
+PREVIEW_INTERVAL = 0.1  # seconds between two live previews: the software-rendered view shows no more
 
 
 
@@ -96,7 +99,7 @@ class GenerationWorker(QObject):
     model_loading = Signal()
     model_ready = Signal(object)  # the LoadedModel, so the window can name it
     segment_started = Signal(str, int)  # segment id, frames
-    progress = Signal(str, int, int, object)  # segment id, step, total steps, preview joints
+    progress = Signal(str, int, int, object)  # segment id, step, total steps, preview joints or None
     segment_finished = Signal(str, object)  # segment id, SegmentResult
     segment_failed = Signal(str, str)  # segment id, reason
     job_failed = Signal(str)  # a problem before any segment ran (the model did not load)
@@ -172,11 +175,17 @@ class GenerationWorker(QObject):
         return None
 
     def _consume(self, stream, step, prefix) -> SegmentResult | None:
+        decoded = 0.0
         for item in stream:
             if self._cancel.is_set():
                 return None
             if isinstance(item, Progress):
-                joints = _placed_preview(prefix, item.preview_features)
+                # Decoding the preview (after the whole timeline before it) holds the interpreter
+                # lock the interface needs: only as often as the view shows one, and the last.
+                now = time.perf_counter()
+                joints = None
+                if now - decoded >= PREVIEW_INTERVAL or item.step == item.total_steps:
+                    joints, decoded = _placed_preview(prefix, item.preview_features), now
                 self.progress.emit(step.segment_id, item.step, item.total_steps, joints)
             elif isinstance(item, SegmentResult):
                 self.segment_finished.emit(step.segment_id, item)
