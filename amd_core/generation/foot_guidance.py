@@ -20,9 +20,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from amd_core.features import LAYOUT, root_trajectory
-from amd_core.rotations import qinv, qrot
-from amd_core.skeleton import FOOT_JOINTS, NUM_JOINTS
+from amd_core.features import LAYOUT, features_to_joints, root_trajectory
+from amd_core.rotations import qrot
+from amd_core.skeleton import FOOT_JOINTS
 
 CONTACT_FROM, CONTACT_FULL = 0.3, 0.7  # contact channel value where the correction starts / is full
 SLIP_SMOOTHING = 1.5   # frames (Gaussian sigma): contacts switching on and off must not kink the root
@@ -53,10 +53,7 @@ def planted_root(rows: np.ndarray, strength: float = 1.0, keep_pace: float = KEE
     if frames < 3:
         return root
     quat, position = root_trajectory(rows)
-    local = rows[:, LAYOUT.ric].reshape(frames, NUM_JOINTS - 1, 3)
-    feet = np.stack([qrot(qinv(quat), local[:, j - 1]) for j in FOOT_JOINTS], axis=1)  # (F, 4, 3) about the root
-    feet[..., 0] += position[:, None, 0]
-    feet[..., 2] += position[:, None, 2]
+    feet = features_to_joints(rows)[:, list(FOOT_JOINTS)]  # (F, 4, 3) on the floor
     slip = np.diff(feet[..., [0, 2]], axis=0)          # (F-1, 4, 2) each foot joint's step into the next frame
     contact = contact_weights(rows)[:-1]                # planted at the step's start, as it is measured
     # Per side (ankle and toe together): a slow walk's swinging foot is often labelled planted

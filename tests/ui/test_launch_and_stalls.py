@@ -61,7 +61,6 @@ app.main(["--autosave-dir", sys.argv[1]])
 """
 
 
-@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="the studio's window needs an X display")
 def test_the_window_paints_before_the_plots_are_built_and_they_follow_by_themselves(tmp_path):
     env = dict(os.environ, QT_QPA_PLATFORM="xcb", XDG_CONFIG_HOME=str(tmp_path), HF_HUB_OFFLINE="1")
     done = subprocess.run([sys.executable, "-c", WATCHED_LAUNCH, str(tmp_path / "autosave")], env=env,
