@@ -8,7 +8,6 @@ undo brings the previous take back; statuses are live information and are not un
 from __future__ import annotations
 
 import secrets
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -21,7 +20,7 @@ from amd_core.stage import StageReport
 from amd_core.timeline import STALE_PAST, SegmentState, Status, Take
 from amd_studio.ui.generation_plan import GenerationPlan, plan_generation, plan_inbetween, segment_path
 from amd_studio.ui.undo import TimelineEditor
-from amd_studio.ui.worker import PREVIEW_INTERVAL, GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
+from amd_studio.ui.worker import GenerationWorker, GeneratorHolder, PredictionWorker, WorkerThread
 
 
 
@@ -48,7 +47,6 @@ class GenerationController(QObject):
         # cancelled prediction jobs that have not returned yet (a model may be loading)
         self._retiring: list[WorkerThread] = []
         self._preload = None  # superqt's worker loading the model at start-up, while it runs
-        self._last_preview = 0.0
         self._cancelling = False
         self._planned: list[str] = []
         self._status_before: dict[str, Status] = {}
@@ -281,10 +279,8 @@ class GenerationController(QObject):
             return
         timeline = self.editor.timeline
         timeline.set_status(index, Status(SegmentState.GENERATING, step / max(total, 1)))
-        # A software-rendered view costs tens of ms a frame: show at most 10 previews a second.
-        now = time.perf_counter()
-        if joints is not None and (now - self._last_preview >= PREVIEW_INTERVAL or step == total):
-            self._last_preview = now
+        # The worker decodes a preview only as often as the view can show one (PREVIEW_INTERVAL).
+        if joints is not None:
             self.preview.emit(joints, timeline.start_frames()[index])
 
     def _on_finished(self, segment_id: str, result: SegmentResult) -> None:
