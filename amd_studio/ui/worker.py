@@ -8,6 +8,7 @@ first time it is needed, so the window appears at once and never waits for it.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 import traceback
@@ -24,6 +25,7 @@ from amd_core.generation.requests import Progress, SegmentResult
 from amd_studio.ui.generation_plan import GenerationPlan
 
 PREVIEW_INTERVAL = 0.1  # seconds between two live previews: the software-rendered view shows no more
+BACKGROUND_NICENESS = 10  # how much lower than the interface a job thread is scheduled
 
 
 
@@ -93,6 +95,22 @@ class GeneratorHolder:
         return self._generator
 
 
+def yield_to_the_interface(niceness: int = BACKGROUND_NICENESS) -> None:
+    """Lower the calling thread's scheduling priority (Linux: per-thread nice).
+
+    On a machine with few cores the GUI thread, the model's thread and the rasteriser share
+    them; painting a frame then waits for the model's time slice unless the scheduler
+    prefers it. Raised once per job thread and never lowered back (that needs privileges).
+    """
+    if not hasattr(os, "setpriority"):
+        return
+    try:
+        thread = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, thread, min(19, os.getpriority(os.PRIO_PROCESS, thread) + niceness))
+    except OSError:  # a sandbox may refuse it: then the thread keeps the default priority
+        pass
+
+
 class GenerationWorker(QObject):
     """Runs one `GenerationPlan`; create one per job and move it to a QThread."""
 
@@ -121,6 +139,7 @@ class GenerationWorker(QObject):
 
     @Slot()
     def run(self) -> None:
+        yield_to_the_interface()
         try:
             self._run()
         finally:

@@ -183,3 +183,25 @@ def test_a_new_song_never_waits_for_the_analysis_of_the_one_before(make_studio, 
     expected = two_songs[1] if then == "replace the song" else None
     assert (music.song.path if music.song is not None else None) == expected
     assert not window.errors, window.errors
+
+
+def test_a_generation_job_runs_at_a_lower_priority_than_the_interface(make_studio, qtbot, monkeypatch):
+    """On a machine with few cores the model's thread must not take the interface's time slices."""
+    if not hasattr(os, "getpriority"):
+        pytest.skip("per-thread scheduling priority is a Linux facility")
+    from amd_studio.ui import worker
+
+    seen = []
+    run = worker.GenerationWorker._run
+
+    def watched(self):
+        seen.append(os.getpriority(os.PRIO_PROCESS, threading.get_native_id()))
+        return run(self)
+
+    monkeypatch.setattr(worker.GenerationWorker, "_run", watched)
+    timeline = Timeline()
+    timeline.add("a person walks forward", frames=40)
+    window = make_studio(timeline)
+    window.generation.generate_all()
+    qtbot.waitUntil(lambda: not window.generation.busy, timeout=60_000)
+    assert seen and seen[0] > os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
