@@ -7,7 +7,8 @@ generated as the second segment of a two-segment timeline, it draws a random mar
 where the segment starts (and, for half of them, a facing), or a random 3-point floor path,
 and prints: end-point error and facing error (mean and worst), path deviation, the share the
 kinematic probe still reads as the prompt's kind of action (travelling, hand gesture, bow), the peak jerk at the seam, the share of
-contact frames sliding faster than 0.25 m/s, and the sampling time, each against the same
+contact frames sliding faster than 0.25 m/s (as the model drew them, and as the studio shows and
+exports them: foot lock on, `amd_core.pose.pipeline.posed_motion`), and the sampling time, each against the same
 prompts and seeds generated without marks. Marks beyond what the segment can travel at the
 guidance's speed limit are counted apart (reported as unreachable by the generator).
 """
@@ -35,6 +36,7 @@ from amd_core.evaluation.seams import seam_jerk_curve  # noqa: E402
 from amd_core.generation.generator import Generator  # noqa: E402
 from amd_core.generation.requests import SegmentRequest, SegmentResult  # noqa: E402
 from amd_core.generation.stitching import stitch  # noqa: E402
+from amd_core.pose.pipeline import posed_motion  # noqa: E402
 from amd_core.stage import Mark  # noqa: E402
 
 CASES = (  # (prompt, the probe's class for it)
@@ -57,12 +59,14 @@ def _scores(results: list[SegmentResult], expected: str) -> dict:
     motion = stitch(results)
     seam = motion.seam_frames[0]
     second = motion.joints[seam:]
+    shown = posed_motion(motion.joints, motion.features, motion.seam_frames, foot_lock=True).joints()
     return {
         # A walk toward a mark off to the side is no longer "forward": what must hold is its kind
         # (travelling, a hand gesture, a bow), as the probe reads it.
         "adheres": kind_of(probe(second).label) == kind_of(expected),
         "seam_jerk": float(seam_jerk_curve(motion.joints, seam).max()),
         "sliding": sliding_share(second, motion.features[seam:, 259:263]),
+        "shown_sliding": sliding_share(shown[seam:], motion.features[seam:, 259:263]),
     }
 
 
@@ -82,7 +86,7 @@ def main() -> int:
     print(f"model {checkpoint.name} ({checkpoint.content_hash[:8]}), {generator.steps} steps, "
           f"{args.frames}-frame segments after a 60-frame walk, {args.trials} marks and paths per prompt")
     header = (f"{'prompt':<32} {'target':<6} {'end err m':>10} {'worst':>6} {'facing deg':>11} {'path dev':>9} "
-              f"{'probe':>6} {'seam jerk':>10} {'sliding':>8} {'time x':>7}")
+              f"{'probe':>6} {'seam jerk':>10} {'sliding':>8} {'shown':>6} {'time x':>7}")
     print(header)
     print("-" * len(header))
     totals: dict[str, list] = {"end": [], "facing": [], "path": [], "unreachable": 0}
@@ -111,7 +115,7 @@ def main() -> int:
                 rows[kind].append({**_scores(guided, expected), **stage, "time": seconds})
         plain = {k: np.mean([s[k] for s in plain_scores]) for k in plain_scores[0]}
         print(f"{prompt:<32} {'none':<6} {'':>10} {'':>6} {'':>11} {'':>9} {100 * plain['adheres']:>5.0f}% "
-              f"{plain['seam_jerk']:>10.0f} {100 * plain['sliding']:>7.1f}% {1.0:>7.2f}")
+              f"{plain['seam_jerk']:>10.0f} {100 * plain['sliding']:>7.1f}% {100 * plain['shown_sliding']:>5.1f}% {1.0:>7.2f}")
         for kind, measured in rows.items():
             if not measured:
                 continue
@@ -127,6 +131,7 @@ def main() -> int:
                   f"{100 * np.mean([m['adheres'] for m in measured]):>5.0f}% "
                   f"{np.mean([m['seam_jerk'] for m in measured]):>10.0f} "
                   f"{100 * np.mean([m['sliding'] for m in measured]):>7.1f}% "
+                  f"{100 * np.mean([m['shown_sliding'] for m in measured]):>5.1f}% "
                   f"{np.mean([m['time'] for m in measured]) / np.mean(plain_time):>7.2f}")
     print(f"\nall reachable marks and paths: end error mean {np.mean(totals['end']):.3f} m, worst "
           f"{np.max(totals['end']):.3f} m; facing error mean {np.mean(totals['facing']):.1f} deg, worst "

@@ -46,7 +46,11 @@ STANDING_SPEED = 0.12    # m/s a standing prompt may drift (a step or two over a
 FADE_IN_FRAMES = 10      # frames at the start of a segment the guidance never moves
 TRAVELLING = 0.02        # metres per frame (0.4 m/s) from which the body fully turns with its path
 TURN_SMOOTHING = 3.0     # frames (Gaussian sigma) over which heading changes are smoothed
-PATH_BLEND_FRAMES = 20   # frames over which the root eases from its own way onto a drawn path
+# The root eases from its own way onto a drawn path over PATH_BLEND_FRAMES from PATH_BLEND_START:
+# a path leaving in another direction turns the body, and a turn inside the seam's half second
+# reads as a jolt (20 frames from frame 5 put the seams' peak jerk at 1.4x the unguided ones).
+PATH_BLEND_FRAMES = 30
+PATH_BLEND_START = FADE_IN_FRAMES
 
 
 def _padded(root_rows: np.ndarray) -> np.ndarray:
@@ -168,7 +172,7 @@ class RootGuidance:
         # Eased onto the path (zero slope at both ends of the blend): a linear ramp would kink
         # the root's velocity where it starts and ends, a jerk at the seam.
         k = np.arange(len(position))
-        blend = _smoothstep((k - FADE_IN_FRAMES // 2) / PATH_BLEND_FRAMES)[:, None]
+        blend = _smoothstep((k - PATH_BLEND_START) / PATH_BLEND_FRAMES)[:, None]
         return position * (1 - blend) + on_path * blend
 
     @staticmethod

@@ -112,3 +112,19 @@ def test_amd_generate_to_marks(tmp_path, capsys):
     assert np.linalg.norm(joints[59, 0, [0, 2]] - [1, 2]) < 0.25
     assert main(["generate", "a person walks forward", "--to", "1,2", "3,4", "--out", str(out)]) == 2
     assert "one mark per prompt" in capsys.readouterr().err
+
+
+def test_a_path_leaving_sideways_turns_the_dancer_after_the_seam_not_inside_it(shared_data):
+    """The frames the seam's jerk is measured over (its first 0.7 s) keep the motion's own heading:
+    the turn onto the path comes after them, not as a jolt at the join."""
+    folder = shared_data / "humanml3d_reference"
+    features = np.load(next((folder / "new_joint_vecs").glob("*.npy")))[:120]
+    normalizer = Normalizer.from_folder(folder)
+    sideways = smooth_path([[0, 0], [1.0, 0.3], [2.5, 0.5]])  # the reference clip walks along +Z
+    guidance = RootGuidance(np.zeros((0, 4)), normalizer, len(features), path=sideways)
+    _, own_heading = guidance.trajectory(features[:, :4].astype(np.float64))
+    replanned = guidance.replan(features[:, :4].astype(np.float64))
+    _, new_heading = guidance.trajectory(replanned)
+    turned = np.degrees(np.abs(new_heading - own_heading))
+    assert turned[:15].max() < 3.0, turned[:15]
+    assert guidance.report(replanned)["path_deviation"] < 0.2
