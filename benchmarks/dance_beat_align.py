@@ -1,13 +1,15 @@
 """Beat Align Score of a music model's dances against the same dances shuffled in time.
 
-    .venv/bin/python benchmarks/dance_beat_align.py --model dance --songs SONGS [--bandai BANDAI]
+    .venv/bin/python benchmarks/dance_beat_align.py --model dance --songs SONGS [--bandai BANDAI] [--prompts]
     .venv/bin/python benchmarks/dance_beat_align.py --model dance --data DIR [--dances 60]
         [--guidance 2.5 5.0] [--steps 20]
 
 With --songs (a folder filled by scripts/fetch_validation_songs.py): per real song, the
 dance's BAS with and without beat guidance, the same dance shuffled in 2-s blocks, the ratio,
-and the real dance floor (the Bandai dance clips of --bandai under the song; see
-`amd_core.evaluation.real_songs`).
+and the real dance floor (the Bandai dance clips of --bandai under the song), and FID_k / FID_g
+of the dances against those clips (see `amd_core.evaluation.real_songs`). With --prompts, also
+held-out prompts on each song: performed (the kinematic probe) with the music and from the text
+alone, and the mixed segments' BAS (`amd_core.evaluation.music_text`).
 
 With --data:
 For each guidance weight: music-only dances on the test split's synthesised tracks (as
@@ -29,6 +31,8 @@ def main() -> None:
     parser.add_argument("--model", default="dance")
     parser.add_argument("--data", help="dataset folder with synthesised tracks (`amd data music`)")
     parser.add_argument("--songs", help="folder of the real validation songs")
+    parser.add_argument("--prompts", action="store_true",
+                        help="with --songs: also prompts on the songs (is the text still performed with music?)")
     parser.add_argument("--bandai", help="Bandai dataset folder: its dance clips give the real dance floor")
     parser.add_argument("--dances", type=int, default=60)
     parser.add_argument("--steps", type=int, default=None, help="default: the model's own; 20 with --data")
@@ -96,7 +100,7 @@ def main() -> None:
 
 def real_songs(args) -> None:
     from amd_core.checkpoint import load_checkpoint
-    from amd_core.evaluation.real_songs import evaluate_real_songs, real_dance_clips, real_songs_table
+    from amd_core.evaluation.real_songs import dance_fids, evaluate_real_songs, real_dance_clips, real_songs_table
     from amd_core.generation.generator import Generator
 
     checkpoint = load_checkpoint(args.model)
@@ -104,7 +108,12 @@ def real_songs(args) -> None:
     dances = real_dance_clips(args.bandai) if args.bandai else None
     rows = evaluate_real_songs(generator, args.songs, real_dances=dances, seed=args.seed)
     print(f"model {checkpoint.name}, {generator.steps} sampling steps, guidance {generator.guidance:g}")
-    print(real_songs_table(rows))
+    print(real_songs_table(rows, dance_fids(rows, dances) if dances else None))
+    if args.prompts:
+        from amd_core.evaluation.music_text import prompts_on_songs, prompts_on_songs_table
+
+        print()
+        print(prompts_on_songs_table(prompts_on_songs(generator, args.songs, seed=args.seed)))
 
 
 if __name__ == "__main__":

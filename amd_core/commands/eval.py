@@ -9,7 +9,10 @@ penetration), the duration predictor's four-fold cross-validation, and prompt ad
 (paraphrased prompts alone and in a long timeline, judged by the kinematic probe of
 `amd_core.evaluation.probe`; needs no dataset). A music model (or
 --only music) is also scored on music: Beat Align Score, FID_k and FID_g of music-only dances
-on the test split's synthesised tracks (`amd_core.evaluation.music`). With --report, the
+on the test split's synthesised tracks (`amd_core.evaluation.music`), and with --songs on the
+real validation songs (`amd_core.evaluation.real_songs`: BAS against the same dances shuffled
+and the real dance floor, with and without beat guidance; FID_k / FID_g against the Bandai
+dance clips of --bandai). With --report, the
 tables and plots go to DIR/README.md and PNG files beside it; the tables are printed too.
 """
 
@@ -64,6 +67,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--adherence-prompts", type=Path,
                         help="prompts file like amd_core/evaluation/adherence_prompts.json (default: that one)")
     parser.add_argument("--music-dances", type=int, default=60, help="dances of the music part (default 60)")
+    parser.add_argument("--songs", type=Path,
+                        help="folder of the real validation songs (scripts/fetch_validation_songs.py): "
+                             "the music part also dances to them")
+    parser.add_argument("--bandai", type=Path,
+                        help="Bandai dataset folder: its dance clips are the real dance floor of --songs")
     parser.add_argument("--limit", type=int, help="use at most this many test clips (a quick look)")
     parser.add_argument("--seed", type=int, default=0)
     parser.set_defaults(func=run)
@@ -89,13 +97,16 @@ def run(args: argparse.Namespace) -> int:
     if args.adherence_segments < 2:
         raise InvalidInputError(f"--adherence-segments must be at least 2, got {args.adherence_segments}")
     parts = tuple(args.only) if args.only else ("single", "compound", "duration", "adherence")
-    if args.data is None and set(parts) - {"adherence"}:
+    if args.data is None and set(parts) - {"adherence"} and not (set(parts) == {"music"} and args.songs):
         raise InvalidInputError(
             f"no dataset: pass --data DIR (a folder made by `amd data build`) or set ${DATA_ENV}")
     if args.only is None and _takes_music(args.model):
         parts += ("music",)
     if "music" in parts:
-        _music_part(args)
+        if args.data is not None:
+            _music_part(args)
+        if args.songs is not None:
+            _real_songs_part(args)
     parts = tuple(p for p in parts if p != "music")
     if not parts:
         return 0
@@ -181,3 +192,32 @@ def _music_part(args: argparse.Namespace):
         (args.report / "music.md").write_text(f"# Music ({args.model})\n\n{table}\n", encoding="utf-8")
         (args.report / "music.json").write_text(json.dumps(result.to_dict(), indent=2), encoding="utf-8")
     return result
+
+
+def _real_songs_part(args: argparse.Namespace):
+    """Dances to the real validation songs, printed and written to REPORT/real_songs.md and .json."""
+    import json
+
+    import torch
+
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.evaluation.real_songs import dance_fids, evaluate_real_songs, real_dance_clips, real_songs_table
+    from amd_core.generation.generator import Generator
+
+    generator = Generator.from_checkpoint(
+        load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
+        dtype=torch.bfloat16 if args.bf16 else None)
+    dances = real_dance_clips(args.bandai) if args.bandai is not None else None
+    rows = evaluate_real_songs(generator, args.songs, real_dances=dances, seed=args.seed,
+                               log=lambda line: print(line, file=sys.stderr, flush=True))
+    fids = dance_fids(rows, dances) if dances else None
+    table = real_songs_table(rows, fids)
+    print(table)
+    if args.report is not None:
+        args.report.mkdir(parents=True, exist_ok=True)
+        (args.report / "real_songs.md").write_text(f"# Real songs ({args.model})\n\n{table}\n", encoding="utf-8")
+        result = {"songs": [row.to_dict() for row in rows],
+                  "fids": {("beat guidance" if k else "no guidance"): {"fid_k": v[0], "fid_g": v[1]}
+                           for k, v in (fids or {}).items()}}
+        (args.report / "real_songs.json").write_text(json.dumps(result, indent=2), encoding="utf-8")
+    return rows

@@ -11,13 +11,15 @@ ratio of the two, with and without beat guidance (`amd_core.generation.beat_guid
 The real dance floor: no real dance danced to these songs is at hand, so the floor is real
 captured dance (the Bandai dance clips) played under each song, music it was not danced to:
 the score real human dance rhythm reaches by chance. A dance that follows the song should be
-clearly above it.
+clearly above it. The same clips are the reference of FID_k and FID_g (Bailando's kinetic and
+geometric features): the generated dances and the real ones cut into 5-s windows, so the few
+songs still give a set of motions to compare (`dance_fids`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +32,7 @@ from amd_core.motion_format import FPS
 
 SHUFFLE_BLOCK_SECONDS = 2.0
 SHUFFLES = 10
+FID_WINDOW_SECONDS = 5.0
 
 
 @dataclass(frozen=True)
@@ -43,13 +46,14 @@ class SongScore:
     bas_shuffled: float
     real_dance_floor: float | None  # real dance not danced to this song, None without clips
     seconds: float                  # generation wall time
+    joints: np.ndarray | None = field(default=None, repr=False, compare=False)  # the dance, for FIDs
 
     @property
     def ratio(self) -> float:
         return self.bas / self.bas_shuffled if self.bas_shuffled > 0 else float("inf")
 
     def to_dict(self) -> dict:
-        return asdict(self) | {"ratio": self.ratio}
+        return {k: v for k, v in asdict(self).items() if k != "joints"} | {"ratio": self.ratio}
 
 
 def shuffled_score(beats: np.ndarray, joints: np.ndarray, rng: np.random.Generator) -> float:
@@ -117,7 +121,7 @@ def evaluate_real_songs(
             floor = real_dance_floor(beats, len(joints), real_dances) if real_dances else None
             row = SongScore(song.id, song.genre, music.tempo_bpm, len(beats), guided,
                             beat_align_score(beats, motion_beats(joints)), shuffled_score(beats, joints, rng),
-                            floor, seconds)
+                            floor, seconds, joints)
             rows.append(row)
             if log is not None:
                 log(f"{song.id} (beat guidance {'on' if guided else 'off'}): BAS {row.bas:.3f}, "
@@ -125,7 +129,32 @@ def evaluate_real_songs(
     return rows
 
 
-def real_songs_table(rows: Sequence[SongScore]) -> str:
+def motion_windows(motions: Sequence[np.ndarray], seconds: float = FID_WINDOW_SECONDS) -> list[np.ndarray]:
+    """Every motion (F, 22, 3) cut into back-to-back windows of `seconds` (a shorter rest is dropped)."""
+    size = int(round(seconds * FPS))
+    return [m[k:k + size] for m in motions for k in range(0, len(m) - size + 1, size)]
+
+
+def dance_fids(rows: Sequence[SongScore], real_dances: Sequence[np.ndarray]) -> dict[bool, tuple[float, float]]:
+    """(FID_k, FID_g) of the dances of each beat-guidance setting against the real dance clips."""
+    from amd_core.evaluation.music import geometric_features, kinetic_features, scaled_fid
+
+    real = motion_windows(real_dances)
+    if len(real) < 2:
+        raise InvalidInputError("the real dance clips give fewer than two 5-s windows: FIDs need more")
+    real_k = np.stack([kinetic_features(w) for w in real])
+    real_g = np.stack([geometric_features(w) for w in real])
+    fids = {}
+    for guided in sorted({r.beat_guidance for r in rows}):
+        windows = motion_windows([r.joints for r in rows if r.beat_guidance == guided and r.joints is not None])
+        if len(windows) < 2:
+            continue
+        fids[guided] = (scaled_fid(real_k, np.stack([kinetic_features(w) for w in windows])),
+                        scaled_fid(real_g, np.stack([geometric_features(w) for w in windows])))
+    return fids
+
+
+def real_songs_table(rows: Sequence[SongScore], fids: dict[bool, tuple[float, float]] | None = None) -> str:
     lines = ["Real songs (validation set; shuffled: 2-s blocks, 10 shuffles; real dance floor: Bandai dance "
              "clips under the song, not danced to it)",
              "| song | genre | bpm | beats | beat guidance | BAS | BAS shuffled | ratio | real dance floor | s |",
@@ -137,6 +166,9 @@ def real_songs_table(rows: Sequence[SongScore]) -> str:
     for guided in sorted({r.beat_guidance for r in rows}):
         chosen = [r for r in rows if r.beat_guidance == guided]
         met = sum(r.bas >= 0.25 and r.ratio >= 1.3 for r in chosen)
+        fid = ""
+        if fids and guided in fids:
+            fid = f"; FID_k {fids[guided][0]:.1f}, FID_g {fids[guided][1]:.2f} against the real dance clips (5-s windows)"
         lines.append(f"beat guidance {'on' if guided else 'off'}: mean BAS {np.mean([r.bas for r in chosen]):.3f}, "
-                     f"{met} of {len(chosen)} songs at BAS >= 0.25 and >= 1.3x shuffled")
+                     f"{met} of {len(chosen)} songs at BAS >= 0.25 and >= 1.3x shuffled{fid}")
     return "\n".join(lines)

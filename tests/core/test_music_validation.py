@@ -20,7 +20,14 @@ from amd_core.audio.validation import (
     validation_songs,
 )
 from amd_core.errors import InvalidInputError
-from amd_core.evaluation.real_songs import real_dance_floor, real_songs_table, shuffled_score, SongScore
+from amd_core.evaluation.real_songs import (
+    SongScore,
+    dance_fids,
+    motion_windows,
+    real_dance_floor,
+    real_songs_table,
+    shuffled_score,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -102,3 +109,52 @@ def test_the_shuffled_baseline_and_the_floor_of_a_steady_dance():
     row = SongScore("s", "g", 120.0, len(beats), True, 0.5, 0.25, 0.3, 1.0)
     assert row.ratio == 2.0
     assert "1 of 1 songs at BAS >= 0.25 and >= 1.3x shuffled" in real_songs_table([row])
+
+
+def _swaying(frames: int, speed: float, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = np.arange(frames)[:, None] / 20.0
+    joints = np.tile(rng.normal(0, 0.3, (1, 22, 3)), (frames, 1, 1))
+    joints[..., 1] += 1.0
+    joints[..., 0] += 0.1 * np.sin(2 * np.pi * speed * t + rng.uniform(0, 6, (1, 22)))
+    return joints
+
+
+def test_dances_far_from_the_real_clips_get_a_larger_fid_than_dances_like_them():
+    real = [_swaying(300, 1.0, seed) for seed in range(6)]
+    assert len(motion_windows(real)) == 18  # 300 frames: three 5-s windows each
+    like = [SongScore(f"s{k}", "g", 120.0, 10, True, 0.3, 0.2, None, 1.0, _swaying(400, 1.0, 10 + k)) for k in range(3)]
+    wild = [SongScore(f"s{k}", "g", 120.0, 10, False, 0.3, 0.2, None, 1.0, _swaying(400, 4.0, 20 + k)) for k in range(3)]
+    fids = dance_fids(like + wild, real)
+    assert fids[False][0] > 3 * fids[True][0]  # kinetic: the fast sway is far from the real one
+    table = real_songs_table(like + wild, fids)
+    assert "FID_k" in table and "FID_g" in table
+    assert "joints" not in like[0].to_dict()
+
+
+def test_amd_eval_on_a_folder_without_the_songs_says_how_to_get_them(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "amd_core.cli", "eval", "--model", "dance", "--only", "music",
+                             "--songs", str(tmp_path)], capture_output=True, text=True, cwd=REPO)
+    assert result.returncode != 0
+    assert "fetch_validation_songs.py" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_prompts_on_songs_are_probed_with_and_without_the_music(tmp_path):
+    """Each held-out prompt on each song: what the probe read with the music and from the text alone."""
+    import torch
+
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.evaluation.music_text import PROMPT_CLASSES, prompts_on_songs, prompts_on_songs_table
+    from amd_core.evaluation.probe import CLASSES
+    from amd_core.generation.generator import Generator
+
+    torch.set_num_threads(1)
+    songs = _fake_songs(tmp_path / "source")
+    copy_validation_songs(tmp_path / "source", tmp_path / "songs", songs)
+    generator = Generator.from_checkpoint(load_checkpoint("dance"), steps=2)
+    rows = prompts_on_songs(generator, tmp_path / "songs", songs=songs)
+    assert [(r.song, r.expected) for r in rows] == [(s.id, c) for s in songs for c in PROMPT_CLASSES]
+    assert all(r.with_music in CLASSES and r.text_only in CLASSES and 0 <= r.bas <= 1 for r in rows)
+    assert rows[0].prompt != rows[len(PROMPT_CLASSES)].prompt  # another paraphrase on the next song
+    table = prompts_on_songs_table(rows)
+    assert all(c in table for c in PROMPT_CLASSES) and "from the text alone" in table
