@@ -100,7 +100,8 @@ def shoot(args, width: int, height: int) -> int:
     window.viewport.reset_view()
     wait(1500)  # let the camera settle on the character
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    window.grab().save(str(args.out))
+    # from the screen: the 3D view is a GL window of its own, which a widget grab leaves out
+    window.screen().grabWindow(window.winId()).save(str(args.out))
     print(f"wrote {args.out}")
     window.undo_stack.setClean()
     window.close()

@@ -6,6 +6,7 @@ SYSTEM_PACKAGES=(xvfb xauth libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxcb-
   libxcb-randr0 libegl1 libgl1 libgl1-mesa-dri libegl-mesa0 libfontconfig1 libdbus-1-3
   libsndfile1 libpulse0 libasound2 libva-drm2  # libva-drm2: QtMultimedia's FFmpeg backend
   fonts-noto-color-emoji  # emoji in prompts are drawn, not shown as boxes
+  libxtst6  # the tests' real clicks and keys through the X server (tests/ui/x_input.py)
   blender python3-numpy)  # a real client: the tests import exported files with Blender's own importers
 
 ensure_system_packages() {

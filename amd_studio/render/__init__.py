@@ -1,4 +1,4 @@
-"""The viewport's renderer: moderngl, Qt-free, on a QOpenGLWidget's context or a headless one.
+"""The viewport's renderer: moderngl, Qt-free, on the viewport's Qt GL context or a headless one.
 
 - `renderer.SkeletonRenderer(ctx, shader_dir)`: `set_motion`, `set_preview`, `draw`, `release`.
 - `camera.OrbitCamera`: orbit, pan, zoom, follow, reset; view and projection matrices.

@@ -1,7 +1,7 @@
 """Rendering without a window: an EGL context, an offscreen framebuffer, images and PNG files.
 
 Used by the tests, the README's screenshots and the command line. Note for processes that
-also run Qt: an EGL standalone context made before Qt's first GL widget makes that widget
+also run Qt: an EGL standalone context made before Qt's first GL surface makes that surface
 fail, so headless rendering belongs in its own process there.
 """
 

@@ -4,8 +4,9 @@ around the playhead, and the translucent preview skeleton shown while a segment 
 
 Two-phase GL life (as aitviewer's renderables): the constructor makes every GL object on the
 given context; `set_motion` / `set_preview` only store checked numpy arrays, which `draw`
-uploads when they changed; `release` frees every GL object. Qt-free: a QOpenGLWidget wraps its
-context with `moderngl.create_context()`, tests and the command line use a headless EGL one.
+uploads when they changed; `release` frees every GL object. Qt-free: the viewport wraps its GL
+window's context with `moderngl.create_context()`, tests and the command line use a headless
+EGL one.
 """
 
 from __future__ import annotations

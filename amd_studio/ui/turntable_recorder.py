@@ -3,8 +3,8 @@ the camera going once round the character, drawn as the viewport draws it (onion
 stage and all).
 
 The frames are drawn by the headless renderer on a worker thread (superqt's generator worker):
-its EGL context is made after the viewport's GL widget has started, which works in one process
-(the other order breaks the widget). A progress dialog shows the frames and cancels between two.
+its EGL context is made after the viewport's GL surface has started, which works in one process
+(the other order breaks the view). A progress dialog shows the frames and cancels between two.
 """
 
 from __future__ import annotations

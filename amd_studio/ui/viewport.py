@@ -1,11 +1,14 @@
-"""The 3D viewport: a QOpenGLWidget hosting the Qt-free `SkeletonRenderer`.
+"""The 3D viewport: a widget showing the Qt-free `SkeletonRenderer` on a GL window of its own.
 
 Left drag orbits, middle drag (or Shift+left) pans, the wheel zooms. With "follow" on, the
 camera target chases the character's root smoothly (frame-rate independent). `set_view` turns
 the camera to a front, side or top view that frames the character (orbiting makes it free
 again); `set_second_view` adds a small inset with another of them, following the character.
-A frame counter is drawn over the picture. The renderer lives on Qt's GL context, wrapped by
-moderngl, and is released before that context goes.
+A frame counter is drawn over the picture. The scene is drawn on a `SceneSurface` (a
+QOpenGLWindow embedded with `createWindowContainer`, so no other widget's repaint goes through
+OpenGL); its renderer lives on that window's context, wrapped by moderngl, and is released
+before the context goes. Mouse input reaches the widget's own handlers (and event filters)
+whether it comes from the surface or is sent to the widget.
 """
 
 from __future__ import annotations
@@ -15,16 +18,17 @@ import time
 
 import numpy as np
 from PySide6.QtCore import QPointF, Qt, Signal
-from PySide6.QtGui import QMouseEvent, QSurfaceFormat, QWheelEvent
-from PySide6.QtOpenGLWidgets import QOpenGLWidget
-from PySide6.QtWidgets import QWidget
+from PySide6.QtGui import QImage, QMouseEvent, QSurfaceFormat, QWheelEvent
+from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from amd_studio.render.camera import OrbitCamera
 from amd_studio.render.camera_presets import aim_preset, preset, preset_camera
+from amd_studio.render.overlay_images import PlacedImage
 from amd_studio.render.renderer import RenderOptions
 from amd_studio.ui.motion import TimelineMotion
 from amd_studio.ui.palette import palette_array
-from amd_studio.ui.viewport_overlay import frame_counter_text, overlay_label
+from amd_studio.ui.viewport_overlay import OverlayText, frame_counter_text
+from amd_studio.ui.viewport_surface import SceneSurface
 
 ORBIT_RADIANS_PER_PIXEL = 0.008
 # A move of the playhead by more than this many frames at once is a jump (Home, End, a segment
@@ -32,6 +36,7 @@ ORBIT_RADIANS_PER_PIXEL = 0.008
 JUMP_FRAMES = 10
 INSET_FRACTION = 0.34  # the second view's width and height, as a fraction of the main view's
 INSET_MARGIN = 10  # pixels between the inset and the view's edges
+INSET_NAME_OFFSET = 4  # pixels from the inset's top-left corner to its view name
 INSET_BORDER = (0.55, 0.58, 0.62)
 
 
@@ -48,16 +53,23 @@ def gl_format() -> QSurfaceFormat:
     return surface
 
 
-class Viewport(QOpenGLWidget):
+class Viewport(QWidget):
     gl_failed = Signal(str)
     view_changed = Signal(object)  # the preset's name ("front", "side", "top") or None: free
+    frame_swapped = Signal()  # a frame of the view is on screen
 
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
-        self.setFormat(gl_format())
         self.setMinimumSize(320, 240)
         self.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
         self.setAccessibleName("Viewport")
+        self.surface = SceneSurface(self, gl_format())
+        self.surface.frameSwapped.connect(self.frame_swapped)
+        self.surface_container = QWidget.createWindowContainer(self.surface, self)
+        self.surface_container.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.surface_container)
         self.camera = OrbitCamera()
         self.follow = True
         self.frame = 0.0
@@ -68,12 +80,11 @@ class Viewport(QOpenGLWidget):
         self.view_name: str | None = None  # the preset the camera shows, None: orbiting freely
         self._free_camera: tuple | None = None  # the orbit view to go back to from a preset
         self.second_view: str | None = None  # the inset's preset, None: no inset
-        self.overlay = overlay_label(self, "frameCounter")
-        self.overlay.move(INSET_MARGIN, INSET_MARGIN)
-        self.inset_label = overlay_label(self, "secondViewName")
-        self.inset_label.hide()
+        self.overlay = OverlayText("frameCounter")
+        self.inset_label = OverlayText("secondViewName", visible=False)
+        self._overlay_images = None  # amd_studio.render.overlay_images.OverlayImages, with the renderer
         self.gl_error: str | None = None
-        self.draw_seconds = 0.0  # time of the last paintGL, for the status bar
+        self.draw_seconds = 0.0  # time of the last frame drawn, for the status bar
         self._motion: TimelineMotion | None = None
         self._motion_dirty = False
         self._preview: np.ndarray | None = None
@@ -84,6 +95,11 @@ class Viewport(QOpenGLWidget):
         self._drag_button = Qt.MouseButton.NoButton
         self._drag_pans = False
         self._last_paint = time.perf_counter()
+
+    def update(self, *_area) -> None:
+        """Draw the view again (on the next frame of its surface). The widget itself has
+        nothing to paint: a repaint of it would only cost the window a flush."""
+        self.surface.update()
 
     # ----- data from the window
     def set_motion(self, motion: TimelineMotion) -> None:
@@ -149,14 +165,14 @@ class Viewport(QOpenGLWidget):
     def set_second_view(self, name: str | None) -> None:
         """Show another preset in an inset at the bottom right (None: no inset)."""
         if name is not None:
-            self.inset_label.setText(preset(name).title)
+            self.inset_label.set_text(preset(name).title)
         self.second_view = name
-        self.inset_label.setVisible(name is not None)
-        self._place_inset_label()
+        self.inset_label.visible = name is not None
         self.update()
 
     def set_overlay_visible(self, visible: bool) -> None:
-        self.overlay.setVisible(bool(visible))
+        self.overlay.visible = bool(visible)
+        self.update()
 
     def _set_view_name(self, name: str | None) -> None:
         if name != self.view_name:
@@ -181,52 +197,96 @@ class Viewport(QOpenGLWidget):
         inset_w, inset_h = max(int(width * INSET_FRACTION), 16), max(int(height * INSET_FRACTION), 16)
         return width - inset_w - margin, margin, inset_w, inset_h
 
-    def _place_inset_label(self) -> None:
-        x, y, w, h = self.inset_rect()
-        ratio = self.devicePixelRatioF()
-        self.inset_label.adjustSize()
-        self.inset_label.move(int(x / ratio) + 4, self.height() - int((y + h) / ratio) + 4)
+    def overlay_rects(self) -> dict[str, tuple[int, int, int, int]]:
+        """Where the text shown over the view lies: (x, y, width, height) in logical pixels,
+        y from the top, for each overlay that shows."""
+        rects = {}
+        if self.overlay.visible:
+            rects[self.overlay.name] = (INSET_MARGIN, INSET_MARGIN, *self.overlay.size())
+        if self.inset_label.visible and self.second_view is not None:
+            x, y, w, h = self.inset_rect()
+            ratio = self.devicePixelRatioF()
+            top = self.height() - int((y + h) / ratio)
+            rects[self.inset_label.name] = (int(x / ratio) + INSET_NAME_OFFSET, top + INSET_NAME_OFFSET,
+                                            *self.inset_label.size())
+        return rects
 
-    def resizeEvent(self, event) -> None:
-        super().resizeEvent(event)
-        self._place_inset_label()
+    def _placed_overlays(self, ratio: float) -> list[PlacedImage]:
+        rects = self.overlay_rects()
+        return [PlacedImage(text.name, text.pixels(ratio), round(rects[text.name][0] * ratio),
+                            round(rects[text.name][1] * ratio))
+                for text in (self.overlay, self.inset_label) if text.name in rects]
 
     def _show_counter(self) -> None:
-        self.overlay.setText(frame_counter_text(self.frame, self._motion))
-        self.overlay.adjustSize()
+        self.overlay.set_text(frame_counter_text(self.frame, self._motion))
 
-    # ----- GL life
-    def initializeGL(self) -> None:
+    # ----- GL life (called by the surface with its context current)
+    def initialize_gl(self) -> None:
         import moderngl
 
+        from amd_studio.render.overlay_images import OverlayImages
         from amd_studio.render.renderer import SkeletonRenderer
 
         try:
             self.ctx = moderngl.create_context()
             self.renderer = SkeletonRenderer(self.ctx, options=self.options)
+            self._overlay_images = OverlayImages(self.ctx)
         except Exception as error:  # noqa: BLE001 - no usable GL: the rest of the studio still works
+            if self.renderer is not None:
+                self.renderer.release()
             self.gl_error = f"The 3D view is unavailable: {error}"
             self.renderer = None
             self.gl_failed.emit(self.gl_error)
             return
         self._motion_dirty = self._preview_dirty = True
-        context = self.context()
-        context.aboutToBeDestroyed.connect(self.release_gl)
+        self.surface.context().aboutToBeDestroyed.connect(self.release_gl)
 
     def release_gl(self) -> None:
-        """Free the renderer's GL objects while Qt's context is still there."""
+        """Free the renderer's GL objects while the surface's context is still there."""
         if self.renderer is None:
             return
-        self.makeCurrent()
+        self.surface.makeCurrent()
         self.renderer.release()
         self.renderer = None
-        self.doneCurrent()
+        if self._overlay_images is not None:
+            self._overlay_images.release()
+            self._overlay_images = None
+        self.surface.doneCurrent()
 
-    def paintGL(self) -> None:
-        now = time.perf_counter()
-        dt, self._last_paint = min(now - self._last_paint, 0.25), now
+    def paint_gl(self, framebuffer_id: int) -> None:
+        """A frame on screen, into the surface's framebuffer."""
         if self.renderer is None:
             return
+        width, height = self._device_size()
+        self._draw(self.ctx.detect_framebuffer(framebuffer_id), width, height)
+
+    def grabFramebuffer(self) -> QImage:
+        """The view drawn afresh as it would show now (the text over it included), as an RGB
+        image in device pixels; an empty image while GL has not started."""
+        from amd_studio.render.headless import OffscreenTarget
+
+        if self.renderer is None:
+            return QImage()
+        width, height = self._device_size()
+        self.surface.makeCurrent()
+        target = OffscreenTarget(self.ctx, width, height)
+        try:
+            self._draw(target.framebuffer, width, height)
+            pixels = target.read_rgb()
+        finally:
+            target.release()
+            self.surface.doneCurrent()
+        image = QImage(pixels.data, width, height, 3 * width, QImage.Format.Format_RGB888).copy()
+        image.setDevicePixelRatio(self.devicePixelRatioF())
+        return image
+
+    def _device_size(self) -> tuple[int, int]:
+        ratio = self.devicePixelRatioF()
+        return max(int(self.width() * ratio), 1), max(int(self.height() * ratio), 1)
+
+    def _draw(self, target, width: int, height: int) -> None:
+        now = time.perf_counter()
+        dt, self._last_paint = min(now - self._last_paint, 0.25), now
         renderer = self.renderer
         if self._motion_dirty:
             self._motion_dirty = False
@@ -252,12 +312,10 @@ class Viewport(QOpenGLWidget):
                 # after a jump the character is framed at once; while playing it is chased smoothly
                 self.camera.follow(root, 1e9 if self._jumped else dt)
         self._jumped = False
-        ratio = self.devicePixelRatioF()
-        width, height = max(int(self.width() * ratio), 1), max(int(self.height() * ratio), 1)
-        target = self.ctx.detect_framebuffer(self.defaultFramebufferObject())
         renderer.draw(self.frame, self.camera, width, height, target)
         if self.second_view is not None:
             self._draw_inset(target)
+        self._overlay_images.draw(target, width, height, self._placed_overlays(self.devicePixelRatioF()))
         self.draw_seconds = time.perf_counter() - now
 
     def _draw_inset(self, target) -> None:

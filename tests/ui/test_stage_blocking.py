@@ -142,11 +142,13 @@ def test_the_viewport_draws_the_stage_and_the_marks(studio, qtbot):
     assert changed(1.2, 0.8 + 0.14) > 200  # the selected mark's white ring
     assert 40 < changed(-1.5, 1.0 + 0.115) < changed(1.2, 0.8 + 0.14)  # the other one dimmed
     assert changed(0.0, 3.0) > 150  # the front edge of the stage
-    # and the window shows it as the viewport drew it (white, not wrapped to black by the
-    # composition of a translucent framebuffer)
+    # and the screen shows it as the viewport drew it (white, not wrapped to black on its way
+    # to the window)
     ring = at(window, 1.2, 0.8 + 0.14)
     spot = view.mapTo(window, ring)
-    composed = window.grab().toImage()
+    with qtbot.waitSignal(view.frame_swapped, timeout=5_000):
+        view.update()
+    composed = window.screen().grabWindow(window.winId()).toImage()
     shown = [composed.pixelColor(spot.x() + dx, spot.y() + dy).lightness() for dx in (-1, 0, 1) for dy in (-1, 0, 1)]
     assert max(shown) > 200
     # selecting the other segment makes its mark the bright one

@@ -11,6 +11,8 @@ from PySide6.QtGui import QWheelEvent
 from PySide6.QtTest import QTest
 
 from amd_core.timeline import Timeline
+from amd_studio.ui.viewport import ORBIT_RADIANS_PER_PIXEL
+from x_input import ALT, BACKSPACE, CONTROL, DIGIT_1, LETTER_O, x_input  # noqa: F401 - x_input: a fixture
 
 
 @pytest.fixture
@@ -87,3 +89,39 @@ def test_the_live_preview_is_drawn_while_generating(viewport):
     view.set_preview(None)
     image_of(view)
     assert not view.renderer.has_preview
+
+
+def test_real_clicks_in_the_view_reach_it_and_leave_the_keys_to_the_studio(viewport, qtbot, x_input):
+    """Through the X server, as a user's input comes: the view is a GL window of its own, and
+    its clicks must still reach the camera and the stage tool, and the keys after them the view
+    and the studio's shortcuts."""
+    view = viewport
+    window = view.window()
+    window.follow_action.setChecked(False)
+    window.selection.select(0)
+    timeline = window.editor.timeline
+    yaw = view.camera.yaw
+    assert not view.hasFocus()  # the timeline has the keyboard at the start
+    start = view.mapToGlobal(QPoint(200, 150))
+    x_input.drag((start.x(), start.y()), (start.x() + 80, start.y()))
+    # the whole drag orbits the camera (dragging left turns it the other way round)
+    turned = yaw - 80 * ORBIT_RADIANS_PER_PIXEL
+    qtbot.waitUntil(lambda: abs(math.remainder(view.camera.yaw - turned, math.tau)) < 1e-9, timeout=5_000)
+    assert view.hasFocus()  # a click in the view gives it the keyboard, as on any widget
+    distance = view.camera.distance
+    x_input.wheel_up(start.x(), start.y())
+    qtbot.waitUntil(lambda: view.camera.distance < distance, timeout=5_000)
+
+
+    floor = window.blocking.tool.screen_point(0.5, 1.0)
+    spot = view.mapToGlobal(floor.toPoint())
+    x_input.click(spot.x(), spot.y(), holding=(ALT,))  # Alt+click: a floor path point there
+    qtbot.waitUntil(lambda: len(timeline[0].path) == 1, timeout=5_000)
+    assert math.dist(timeline[0].path[0], (0.5, 1.0)) < 0.05
+
+    x_input.key(BACKSPACE)  # the view's own key: takes the point back
+    qtbot.waitUntil(lambda: timeline[0].path == (), timeout=5_000)
+    x_input.key(DIGIT_1, holding=(CONTROL,))  # the studio's shortcuts: the front view...
+    qtbot.waitUntil(lambda: view.view_name == "front", timeout=5_000)
+    x_input.key(LETTER_O)  # ... and a plain key's, onion skin
+    qtbot.waitUntil(lambda: view.options.onion_skin, timeout=5_000)

@@ -77,8 +77,11 @@ def test_the_second_camera_shows_another_view_in_a_corner(studio):
     plain = image_of(view)
     window.viewing.second_actions["side"].trigger()
     assert view.second_view == "side"
-    assert view.inset_label.isVisible() and view.inset_label.text() == "Side"
+    assert view.inset_label.visible and view.inset_label.text == "Side"
     with_inset = image_of(view)
+    # the view's name is written in the inset's corner, light on a dark box
+    x, y, w, h = view.overlay_rects()["secondViewName"]
+    assert (with_inset[y : y + h, x : x + w].min(axis=2) > 200).sum() >= 10
     changed = np.abs(with_inset.astype(int) - plain.astype(int)).max(axis=2) > 30
     height, width = changed.shape
     rows, columns = np.nonzero(changed)
@@ -86,21 +89,31 @@ def test_the_second_camera_shows_another_view_in_a_corner(studio):
     assert rows.min() > height * 0.55 and columns.min() > width * 0.55
     assert changed[int(height * 0.7) :, int(width * 0.7) :].mean() > 0.2
     window.viewing.second_actions[None].trigger()
-    assert view.second_view is None and not view.inset_label.isVisible()
+    assert view.second_view is None and not view.inset_label.visible
     assert np.abs(image_of(view).astype(int) - plain.astype(int)).max() <= 2
 
 
 def test_the_frame_counter_shows_the_frame_time_and_segment(studio, qtbot):
     window, view = studio, studio.viewport
-    assert view.overlay.isVisible()
+    assert view.overlay.visible
     window.playback.seek(30)
-    assert view.overlay.text() == "frame 30 / 140   1.50 s   segment 1 / 2"
+    assert view.overlay.text == "frame 30 / 140   1.50 s   segment 1 / 2"
     window.playback.seek(100)
-    assert view.overlay.text() == "frame 100 / 140   5.00 s   segment 2 / 2"
+    assert view.overlay.text == "frame 100 / 140   5.00 s   segment 2 / 2"
+    x, y, w, h = view.overlay_rects()["frameCounter"]
+    with_counter = image_of(view)
     window.actions_by_name["frame_counter"].setChecked(False)
-    assert not view.overlay.isVisible()
+    assert not view.overlay.visible and "frameCounter" not in view.overlay_rects()
+    without = image_of(view)
+    # drawn over the picture at the top left, light text on a dark box; nothing else changes
+    box = np.s_[y : y + h, x : x + w]
+    assert (with_counter[box].min(axis=2) > 200).sum() >= 50
+    changed = np.abs(with_counter.astype(int) - without.astype(int)).max(axis=2) > 2
+    rows, columns = np.nonzero(changed)
+    assert rows.min() >= y and rows.max() < y + h and columns.min() >= x and columns.max() < x + w
     window.actions_by_name["frame_counter"].setChecked(True)
-    assert view.overlay.isVisible()
+    assert view.overlay.visible
+    assert np.abs(image_of(view).astype(int) - with_counter.astype(int)).max() <= 2
 
 
 def test_onion_skin_draws_ghosts_in_the_view_with_their_settings(studio):
