@@ -3,7 +3,9 @@
 Per frame: MFCC (20), MFCC delta (20), constant-Q chroma (12), tempogram (384), onset
 strength (1), onset beats (1): the composition of AIST++/Bailando's features. The audio is
 resampled to fps * hop_length Hz so that one hop of the analysis is one motion frame, which
-makes frame k of the features describe the same instant as frame k of the motion.
+makes frame k of the features describe the same instant as frame k of the motion. The
+signal's loudness is normalised first (`amd_core.audio.loudness`), so a mastered mix and a
+quiet recording read alike.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 
 from amd_core.audio.beat_tracking import track_beats
 from amd_core.audio.loading import Audio
+from amd_core.audio.loudness import normalise_loudness
 
 from amd_core.motion_format import MUSIC_DIM as MUSIC_FEATURE_DIM
 HOP_LENGTH = 512
@@ -56,6 +59,7 @@ def music_features(audio: Audio, fps: float = 20.0, frames: int | None = None) -
     if audio.sample_rate != rate:
         samples = librosa.resample(samples, orig_sr=audio.sample_rate, target_sr=rate)
     count = frames if frames is not None else max(1, int(len(samples) / rate * fps))
+    samples = normalise_loudness(samples, rate)
 
     envelope = librosa.onset.onset_strength(y=samples, sr=rate, hop_length=HOP_LENGTH)
     mfcc = librosa.feature.mfcc(y=samples, sr=rate, n_mfcc=20, hop_length=HOP_LENGTH)

@@ -200,10 +200,14 @@ def _real_songs_part(args: argparse.Namespace):
 
     import torch
 
+    from amd_core.audio.validation import songs_in_folder
     from amd_core.checkpoint import load_checkpoint
     from amd_core.evaluation.real_songs import dance_fids, evaluate_real_songs, real_dance_clips, real_songs_table
     from amd_core.generation.generator import Generator
 
+    if not songs_in_folder(args.songs):  # said before the model loads
+        raise InvalidInputError(f"{args.songs} holds none of the validation songs: copy them there with "
+                                "scripts/fetch_validation_songs.py")
     generator = Generator.from_checkpoint(
         load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
         dtype=torch.bfloat16 if args.bf16 else None)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import soundfile
@@ -129,3 +131,51 @@ def test_synthesised_music_puts_its_beats_on_the_motions_beats(reference_clip):
     # Another seed sounds different (timbre, key, meter) but keeps the beats.
     other = synthesize_music(beat_times, seconds, seed=4)
     assert not np.allclose(other.samples, audio.samples)
+
+
+def test_a_song_played_quieter_is_read_as_the_same_music():
+    """A home recording 20 dB under a mastered mix must not look like other music to the model."""
+    from amd_core.audio.loading import Audio
+    from amd_core.audio.synthesis import synthesize_music
+
+    song = synthesize_music(np.arange(0.3, 8.0, 0.5), 8.0, seed=11)
+    quiet = Audio(song.samples * 0.1, song.sample_rate, "quiet")
+    loud = music_features(song, fps=20).features
+    soft = music_features(quiet, fps=20).features
+    energy = MusicFeatureLayout.mfcc.start  # the first MFCC follows the level
+    assert np.abs(loud[:, energy] - soft[:, energy]).mean() < 1.0
+    assert np.allclose(loud, soft, atol=1e-2 * np.abs(loud).max())
+
+
+def test_synthesised_tracks_vary_like_mixes_dense_and_sparse():
+    """Training tracks differ in what plays (snare, melody, voice), their room and compression."""
+    from amd_core.audio.loudness import gated_rms_db
+    from amd_core.audio.synthesis import SynthesisStyle, synthesize_music
+
+    styles = [SynthesisStyle.random(np.random.default_rng(seed)) for seed in range(40)]
+    for layer in ("snare_level", "melody_level", "voice_level", "reverb_seconds"):
+        present = [getattr(style, layer) > 0 for style in styles]
+        assert 0 < sum(present) < len(styles), layer
+    assert len({style.compression for style in styles}) > 2
+    beats = np.arange(0.3, 6.0, 0.5)
+    for seed in range(4):
+        samples = synthesize_music(beats, 6.0, seed=seed).samples
+        assert np.isfinite(samples).all() and np.abs(samples).max() <= 0.81
+
+    def crest(style):  # peak over loudness, dB: what a compressor lowers
+        samples = synthesize_music(beats, 6.0, seed=1, style=style).samples
+        return 20 * np.log10(np.abs(samples).max()) - gated_rms_db(samples, 22050)
+
+    open_mix = dataclasses.replace(styles[0], compression=1.0, reverb_seconds=0.0)
+    assert crest(dataclasses.replace(open_mix, compression=8.0)) < crest(open_mix) - 1.0
+
+
+def test_a_long_held_pose_gets_evenly_spaced_beats_that_keep_the_pulse(monkeypatch):
+    """Beats filled into a long gap sit evenly inside it, in time order, before the next real beat."""
+    from amd_core.audio import synthesis
+
+    kinematic = np.array([0, 10, 20, 30, 80, 90, 100])  # frames: a 2.5-s hold between 30 and 80
+    monkeypatch.setattr(synthesis, "motion_beats", lambda joints: kinematic)
+    times = synthesis.beat_times_for_motion(np.zeros((120, 22, 3)), fps=20)
+    assert np.all(np.diff(times) > 0)
+    np.testing.assert_allclose(times, np.arange(0, 101, 10) / 20)
