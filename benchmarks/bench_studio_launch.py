@@ -2,13 +2,16 @@
 
 Starts the studio as a user would (its real entry point, `amd_studio.ui.app.main`, in a fresh
 Python process with the bundled example project and the default model) on a virtual X
-server, a few times, and prints a table: when the window first painted and, with
---wait-model, when the model was ready behind it. The clock starts just before the process is
-spawned, so interpreter start-up and every import count. The studio's own modules are
-byte-compiled first, as an install leaves them (a launch that compiles them from source costs
-a few tenths of a second more). The machine's load average is printed with the table, and the
-CPU seconds each launch used, which a loaded machine inflates less than the wall-clock figures:
-compare runs made together.
+server, a few times, and prints a table: when the window first painted, when its plots panel
+showed its graphs (made after the first paint) and, with --wait-model, when the model was ready
+behind them; and the longest time the GUI thread went without handling events (a 5 ms
+heartbeat, as the studio's StallMeter keeps) from the first paint until the plots showed and,
+with --wait-model, from then until the model was ready: a click or a key in such a gap waits.
+The clock starts just before the process is spawned, so interpreter start-up and every import
+count. The studio's own modules are byte-compiled first, as an install leaves them (a launch
+that compiles them from source costs a few tenths of a second more). The machine's load
+average is printed with the table, and the CPU seconds each launch used, which a loaded
+machine inflates less than the wall-clock figures: compare runs made together.
 
     .venv/bin/python benchmarks/bench_studio_launch.py [--runs 3] [--model default] [--wait-model]
 """
@@ -86,7 +89,9 @@ def launch(args) -> dict:
     if done.returncode != 0 or not lines:
         raise SystemExit(f"the studio did not start (exit {done.returncode}):\n{done.stderr[-3000:]}")
     times = json.loads(lines[-1])
-    return {**{name: value - started for name, value in times.items()}, "cpu s": cpu}
+    # moments are made relative to the spawn; the gaps are durations already
+    return {**{name: value if name.startswith("longest") else value - started for name, value in times.items()},
+            "cpu s": cpu}
 
 
 def child(argv: list[str]) -> None:
@@ -108,49 +113,111 @@ def child(argv: list[str]) -> None:
     app.main(argv)
 
 
+class Heartbeat:
+    """A timer every `interval_ms` on the interface thread: each late tick is a gap it was busy."""
+
+    def __init__(self, interval_ms: int = 5):
+        from PySide6.QtCore import Qt, QTimer
+
+        self.interval = interval_ms / 1000.0
+        self.gaps: list[tuple[float, float]] = []  # (when the late tick came, seconds beyond the interval)
+        self._timer = QTimer()
+        self._timer.setTimerType(Qt.TimerType.PreciseTimer)
+        self._timer.setInterval(interval_ms)
+        self._timer.timeout.connect(self._tick)
+
+    def start(self) -> None:
+        self._last = time.time()
+        self._timer.start()
+
+    def _tick(self) -> None:
+        now = time.time()
+        self.gaps.append((now, now - self._last - self.interval))
+        self._last = now
+
+    def longest_between(self, start: float, end: float) -> float:
+        """The longest gap after the one `start` fell in, up to the one `end` fell in (the first
+        tick after a moment ends the gap it fell in)."""
+        self._tick()
+        after = [when for when, _ in self.gaps]
+        first = next((n for n, when in enumerate(after) if when > start), len(after))
+        last = next(n for n, when in enumerate(after) if when >= end)
+        return max((gap for _, gap in self.gaps[first:last + 1]), default=0.0)
+
+
 def watch(window, times: dict[str, float], wait_model: bool) -> None:
     from PySide6.QtCore import QEvent, QObject, QTimer
 
-    def finish() -> None:
+    heartbeat = Heartbeat()
+
+    def finish_when_all_done() -> None:
+        if "first paint" not in times or "plots shown" not in times:
+            return
+        if wait_model and "model ready" not in times:
+            return
+        times["longest gap to plots"] = heartbeat.longest_between(0.0, times["plots shown"])
+        if wait_model:  # while the model loads on its thread, once the plots are there
+            times["longest gap to model"] = heartbeat.longest_between(times["plots shown"], times["model ready"])
         print(json.dumps(times), flush=True)
         os._exit(0)  # the measurement is over: no close prompts, no waiting for threads
 
-    class FirstPaint(QObject):
+    class Painted(QObject):
+        """Stamps `name` once `widget` has handled its first paint (it is on screen then)."""
+
+        def __init__(self, widget, name: str):
+            super().__init__(widget)
+            self.name = name
+            self.seen = False
+            widget.installEventFilter(self)
+
         def eventFilter(self, watched, event) -> bool:  # noqa: N802 - Qt's name
-            if event.type() == QEvent.Type.Paint and "first paint" not in times:
-                # stamped once the paint event is handled: the window is on screen then
-                QTimer.singleShot(0, painted)
+            if event.type() == QEvent.Type.Paint and not self.seen:
+                self.seen = True
+                QTimer.singleShot(0, self.stamp)  # once this paint event is handled
             return False
 
-    def painted() -> None:
-        times["first paint"] = time.time()
-        if not wait_model or window.loaded_model is not None:
-            finish()
+        def stamp(self) -> None:
+            times[self.name] = time.time()
+            if self.name == "first paint":
+                heartbeat.start()
+            finish_when_all_done()
+
+    def plots_built() -> None:
+        window.plots_painted = Painted(window.plots.graphics.viewport(), "plots shown")
 
     def model_ready(_loaded) -> None:
         times["model ready"] = time.time()
-        if "first paint" in times:
-            finish()
+        finish_when_all_done()
 
-    window.watcher = FirstPaint(window)
-    window.installEventFilter(window.watcher)
+    window.watcher = Painted(window, "first paint")
+    window.plots.built.connect(plots_built)
     if wait_model:
         window.generation.model_ready.connect(model_ready)
 
 
 def report(rows: list[dict], wait_model: bool) -> None:
-    columns = ["window created", "first paint"] + (["model ready"] if wait_model else []) + ["cpu s"]
+    columns = ["window created", "first paint", "plots shown"] + (["model ready"] if wait_model else []) + ["cpu s"]
+    gaps = ["longest gap to plots"] + (["longest gap to model"] if wait_model else [])  # see `watch`
     load = os.getloadavg()[0]
-    print(f"\nLaunch of amd-studio to its first paint (s after the process was spawned); "
-          f"load average {load:.1f} on {os.cpu_count()} cores")
-    print("| run | " + " | ".join(f"{c:>14}" for c in columns) + " |")
-    print("|-----|" + "|".join("-" * 16 for _ in columns) + "|")
+    print(f"\nLaunch of amd-studio to its first paint (s after the process was spawned) and the interface "
+          f"thread's longest gap after it (ms); load average {load:.1f} on {os.cpu_count()} cores")
+    names = columns + [name.replace("longest ", "") + " ms" for name in gaps]
+    print("| run | " + " | ".join(f"{c:>14}" for c in names) + " |")
+    print("|-----|" + "|".join("-" * 16 for _ in names) + "|")
     for number, row in enumerate(rows, 1):
-        print(f"| {number:3d} | " + " | ".join(f"{row.get(c, float('nan')):14.2f}" for c in columns) + " |")
-    best = min(row["first paint"] for row in rows)
-    median = sorted(row["first paint"] for row in rows)[len(rows) // 2]
-    print(f"first paint: best {best:.2f} s, median {median:.2f} s "
-          f"(cpu s counts the whole process, up to its exit{' once the model was ready' if wait_model else ''})")
+        cells = [f"{row.get(c, float('nan')):14.2f}" for c in columns]
+        cells += [f"{1000 * row.get(g, float('nan')):14.0f}" for g in gaps]
+        print(f"| {number:3d} | " + " | ".join(cells) + " |")
+    for name in ("first paint", "plots shown"):
+        values = sorted(row[name] for row in rows)
+        print(f"{name}: best {values[0]:.2f} s, median {values[len(values) // 2]:.2f} s")
+    for name in gaps:
+        values = sorted(1000 * row[name] for row in rows)
+        print(f"{name}: best {values[0]:.0f} ms, median {values[len(values) // 2]:.0f} ms, "
+              f"worst {values[-1]:.0f} ms")
+    print("(gap to plots: from the first paint until the plots showed"
+          + ("; gap to model: from then until the model was ready" if wait_model else "")
+          + f"; cpu s counts the whole process, up to its exit{' once the model was ready' if wait_model else ''})")
 
 
 if __name__ == "__main__":

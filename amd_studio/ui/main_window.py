@@ -24,11 +24,13 @@ from amd_core.errors import AmdError
 from amd_core.pose.pipeline import SolveCache
 from amd_core.timeline import FPS, Timeline
 from amd_studio.ui import dialogs
+from amd_studio.ui.background_imports import import_behind
 from amd_studio.ui.file_actions import FileActions
 from amd_studio.ui.generation_controller import GenerationController
 from amd_studio.ui.inspector import Inspector
 from amd_studio.ui.motion import TimelineMotion, build_motion
 from amd_studio.ui.music_controls import MusicControls
+from amd_studio.ui.piecewise import Piecewise
 from amd_studio.ui.playback import SPEEDS, LoopMode, PlaybackDriver
 from amd_studio.ui.posing import PoseJob, snapshot
 from amd_studio.ui.plots import MotionPlots
@@ -47,7 +49,7 @@ from amd_studio.ui.worker import GeneratorHolder, LoadedModel, WorkerThread
 
 class MainWindow(QMainWindow):
     motion_changed = Signal(object)  # the TimelineMotion, each time `refresh_motion` rebuilds it
-    first_painted = Signal()  # the window is on screen: the model starts loading behind it
+    first_painted = Signal()  # the window is on screen: the plots, then the model, load behind it
 
     def __init__(
         self,
@@ -170,6 +172,8 @@ class MainWindow(QMainWindow):
         self.model_label.setObjectName("modelLabel")
         self._show_model(f"{self.model_name} (loads once the window is open)")
         self._painted = False
+        self._model_may_load = False  # once the plots are built after the first paint
+        self._before_the_model: Piecewise | None = None
         self.stall_label = QLabel("")
         self.statusBar().addPermanentWidget(self.stall_label)
         self.statusBar().addPermanentWidget(self.model_label)
@@ -326,7 +330,7 @@ class MainWindow(QMainWindow):
         self._prediction_timer = QTimer(self)
         self._prediction_timer.setSingleShot(True)
         self._prediction_timer.setInterval(300)
-        self._prediction_timer.timeout.connect(self.generation.predict_durations)
+        self._prediction_timer.timeout.connect(self._predict_durations)
 
     def _bind_timeline(self) -> None:
         if self._connected_timeline is not None:
@@ -657,10 +661,35 @@ class MainWindow(QMainWindow):
         self.first_painted.emit()
         if not self.isVisible():  # a window closed meanwhile
             return
-        self.plots.build()  # pyqtgraph's import and graphs: after the first frame, not before it
-        if self.loaded_model is None:
+        # pyqtgraph's import and graphs after the first frame, in pieces, then the model behind
+        # them: torch's import (on the preload's or the first prediction's thread) holds the
+        # interpreter lock in long stretches, which would hold the plots' pieces up
+        self.plots.settled.connect(self._let_the_model_load)
+        self.plots.build()
+
+    def _let_the_model_load(self) -> None:
+        self._model_may_load = True
+        self._before_the_model = Piecewise(self._import_the_model_loader(), self)
+        self._before_the_model.finished.connect(self._preload_model)
+        self._before_the_model.start()
+
+    @staticmethod
+    def _import_the_model_loader():
+        """superqt, whose worker loads the model, imported behind the window."""
+        try:
+            yield from import_behind(("superqt.utils",))
+        except ImportError:
+            pass  # the preload says why it cannot start
+
+    def _preload_model(self) -> None:
+        if self.loaded_model is None and self.isVisible():
             self._show_model(f"{self.model_name} (loading…)")
             self.generation.preload_model()
+        self._prediction_timer.start()
+
+    def _predict_durations(self) -> None:
+        if self._model_may_load:  # else started again once it may (`_let_the_model_load`)
+            self.generation.predict_durations()
 
     # ----- closing
     def showEvent(self, event) -> None:
@@ -681,6 +710,9 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self._prediction_timer.stop()  # no new job on a closing window
+        self.plots.stop_building()
+        if self._before_the_model is not None:
+            self._before_the_model.stop()
         self.generation.shutdown()
         self._finish_posing()
         self.music.shutdown()

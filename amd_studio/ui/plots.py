@@ -4,9 +4,13 @@ Each scored seam (`amd_core.evaluation.seam_score`) gets a marker at its frame o
 speed plot, green within the real transitions' range and in the warning colour above it; the
 marker's tooltip gives the number.
 
-The panel is laid out at once, but its graphs (pyqtgraph, most of a second to import and build)
-are made by `build`, which the main window calls once it has painted: until then the panel
-keeps what it is given (the motion, the playhead, the seam scores) and draws it when built.
+The panel is laid out at once, but its graphs (pyqtgraph, about half a second to import and a
+tenth to build) are made by `build`, which the main window calls once it has painted, a piece
+per turn of the event loop (`amd_studio.ui.piecewise`; pyqtgraph is imported on a thread of
+its own, `amd_studio.ui.background_imports`), so a click or a key waits for one piece at most.
+Until they are shown the panel keeps what it is given (the motion, the playhead, the seam
+scores) and draws it then. Should pyqtgraph fail to load, the panel says so in the graphs'
+place and the rest of the studio works without them.
 """
 
 from __future__ import annotations
@@ -18,7 +22,9 @@ from PySide6.QtWidgets import QComboBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES
 from amd_core.timeline import FPS
+from amd_studio.ui.background_imports import import_behind
 from amd_studio.ui.motion import TimelineMotion
+from amd_studio.ui.piecewise import Piecewise
 from amd_studio.ui.timeline_marks import SEAM_OK, SEAM_WARNING
 
 # What a choreographer usually watches: the hands, the feet and the pelvis.
@@ -43,6 +49,7 @@ def joint_speeds(joints: np.ndarray, fps: float = FPS) -> np.ndarray:
 
 class MotionPlots(QWidget):
     built = Signal()  # the graphs exist now and show what the panel was given
+    settled = Signal()  # building is over: the graphs are shown, or `problem` says why not
 
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
@@ -50,6 +57,8 @@ class MotionPlots(QWidget):
         self._playhead = 0.0
         self.seam_scores: list = []
         self.ready = False
+        self.problem: str | None = None  # why there are no graphs, when pyqtgraph failed to load
+        self._building: Piecewise | None = None
         self.joints_choice = QComboBox()
         self.joints_choice.addItems(list(JOINT_CHOICES))
         self.joints_choice.currentTextChanged.connect(lambda _: self._redraw())
@@ -68,14 +77,40 @@ class MotionPlots(QWidget):
         self._layout.addWidget(self.placeholder, 1)
 
     def build(self) -> None:
-        """Make the graphs in the placeholder's place and draw what the panel holds."""
-        if self.ready:
+        """Start making the graphs; they take the placeholder's place once all are made."""
+        if self._building is not None:
             return
-        import pyqtgraph as pg
+        self._building = Piecewise(self._make_graphs(), self)
+        self._building.finished.connect(self.settled)
+        self._building.start()
 
+    def stop_building(self) -> None:
+        """The window closes: make nothing more."""
+        if self._building is not None:
+            self._building.stop()
+
+    def _make_graphs(self):
+        """The graphs, a piece at each `next`: pyqtgraph, each plot, the items, then the swap."""
+        try:
+            [pg] = yield from import_behind(("pyqtgraph",))
+        except Exception as error:  # noqa: BLE001 - any failure to load leaves the studio without plots
+            self.problem = f"The plots are not available: pyqtgraph could not be loaded ({error})."
+            self.placeholder.setText(self.problem)
+            self.placeholder.setWordWrap(True)
+            return
         pg.setConfigOptions(antialias=True)
-        self._lay_out_plots(pg)
+        self.graphics = pg.GraphicsLayoutWidget(parent=self)  # hidden until it is swapped in
+        self.graphics.setBackground(BACKGROUND)
+        yield
+        plots = []
+        for row, name in enumerate(("m/s", None, "root m")):
+            plots.append(self._add_plot(row, name))
+            yield
+        self.speed, self.contacts, self.height_plot = self.plots = tuple(plots)
+        self._share_the_time_axis()
+        yield
         self._add_items(pg)
+        yield
         self._layout.replaceWidget(self.placeholder, self.graphics)
         self.graphics.show()  # now, not on the next turn of the event loop
         self.placeholder.deleteLater()
@@ -85,33 +120,29 @@ class MotionPlots(QWidget):
         self.set_playhead(self._playhead)
         self.built.emit()
 
-    def _lay_out_plots(self, pg) -> None:
-        """The three plots, one above the other, sharing the time axis."""
-        self.graphics = pg.GraphicsLayoutWidget()
-        self.graphics.setBackground(BACKGROUND)
-        self.speed = self.graphics.addPlot(row=0, col=0)
-        self.contacts = self.graphics.addPlot(row=1, col=0)
-        self.height_plot = self.graphics.addPlot(row=2, col=0)
-        self.plots = (self.speed, self.contacts, self.height_plot)
-        for plot in self.plots[1:]:
-            plot.setXLink(self.speed)
-        # one shared time axis at the bottom; short names on the left axes, so that three of
-        # them fit beside plots a few tens of pixels tall without running into each other
+    def _add_plot(self, row: int, name: str | None):
+        """One plot; short names on the left axes, so that three of them fit beside plots a few
+        tens of pixels tall without running into each other."""
+        plot = self.graphics.addPlot(row=row, col=0)
         small = QFont()
         small.setPointSize(7)
-        for plot, name in zip(self.plots, ("m/s", None, "root m")):
-            plot.showGrid(x=True, y=True, alpha=0.2)
-            plot.setMouseEnabled(x=True, y=False)
-            axis = plot.getAxis("left")
-            axis.enableAutoSIPrefix(False)  # "m/s (x0.1)" neither fits nor helps
-            axis.setStyle(tickFont=small)
-            if name:  # the contact plot's ticks name its feet; the others' titles say what they show
-                plot.setLabel("left", name, **{"font-size": "8pt"})
-            axis.setWidth(70)
-        for row in range(len(self.plots)):  # as tall as each other, the time axis under the last
-            self.graphics.ci.layout.setRowStretchFactor(row, 1)
-            self.graphics.ci.layout.setRowMinimumHeight(row, 48)
+        plot.showGrid(x=True, y=True, alpha=0.2)
+        plot.setMouseEnabled(x=True, y=False)
+        axis = plot.getAxis("left")
+        axis.enableAutoSIPrefix(False)  # "m/s (x0.1)" neither fits nor helps
+        axis.setStyle(tickFont=small)
+        if name:  # the contact plot's ticks name its feet; the others' titles say what they show
+            plot.setLabel("left", name, **{"font-size": "8pt"})
+        axis.setWidth(70)
+        # as tall as each other, the time axis under the last
+        self.graphics.ci.layout.setRowStretchFactor(row, 1)
+        self.graphics.ci.layout.setRowMinimumHeight(row, 48)
+        return plot
 
+    def _share_the_time_axis(self) -> None:
+        """The three plots one above the other, one time axis at the bottom."""
+        for plot in self.plots[1:]:
+            plot.setXLink(self.speed)
         for plot in self.plots[:-1]:
             plot.getAxis("bottom").setStyle(showValues=False)
         self.height_plot.setLabel("bottom", "time (s)")

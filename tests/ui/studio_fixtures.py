@@ -102,7 +102,8 @@ def make_studio(qtbot, no_leaks, loaded_model, tmp_path, monkeypatch):
     monkeypatch.setattr(file_actions, "ask_save_changes", lambda parent: "discard")
     windows = []
 
-    def make(timeline: Timeline | None = None, project_path: Path | None = None, holder=None):
+    def make(timeline: Timeline | None = None, project_path: Path | None = None, holder=None,
+             wait_for_plots: bool = True):
         settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
         window = MainWindow(
             timeline if timeline is not None else Timeline(),
@@ -118,7 +119,8 @@ def make_studio(qtbot, no_leaks, loaded_model, tmp_path, monkeypatch):
             window.show()
         with qtbot.waitActive(window):  # keyboard shortcuts go to the active window
             window.activateWindow()
-        qtbot.waitUntil(lambda: window.plots.ready, timeout=10_000)  # built once the window has painted
+        if wait_for_plots:  # built once the window has painted (or, without pyqtgraph, said why not)
+            qtbot.waitUntil(lambda: window.plots.ready or window.plots.problem is not None, timeout=10_000)
         windows.append(window)
         return window
 

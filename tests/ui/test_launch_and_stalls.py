@@ -32,23 +32,39 @@ def test_the_studio_opens_without_importing_the_model_or_analysis_libraries():
 
 
 # The real entry point, watched: what is imported when the window first paints (the bundled
-# example has no song), and when the plots are there. It exits as soon as they are, without
-# waiting for the model behind them.
+# example has no song), on which thread pyqtgraph is, whether the event loop ran while the plots
+# were made, and when they are there. It exits as soon as they are, without waiting for the
+# model behind them.
 WATCHED_LAUNCH = """
-import json, os, sys
+import json, os, sys, threading
+from PySide6.QtCore import QTimer
 from amd_studio.ui import app
+
+seen = {}
+
+class WatchPyqtgraph:  # a finder that finds nothing: it only notes where pyqtgraph is imported
+    def find_spec(self, name, path=None, target=None):
+        if name == "pyqtgraph":
+            seen["pyqtgraph imported on the interface thread"] = threading.current_thread() is threading.main_thread()
+        return None
+
+sys.meta_path.insert(0, WatchPyqtgraph())
+turns = []
 
 def start(args):
     window = opened(args)
-    seen = {}
+    beat = QTimer(window)
+    beat.timeout.connect(lambda: turns.append(window.plots.ready))
 
     def painted():
         seen["pyqtgraph at first paint"] = "pyqtgraph" in sys.modules
         seen["sound backend at first paint"] = "PySide6.QtMultimedia" in sys.modules  # none without a song
         seen["plots at first paint"] = window.plots.ready
+        beat.start(0)  # a tick at each turn of the event loop
 
     def built():
         seen["plots after"] = window.plots.ready and window.plots.graphics.isVisible()
+        seen["event loop ran while the plots were made"] = len(turns) > 0 and not any(turns)
         print(json.dumps(seen), flush=True)
         os._exit(0)
 
@@ -68,7 +84,9 @@ def test_the_window_paints_before_the_plots_are_built_and_they_follow_by_themsel
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
     assert done.returncode == 0 and lines, done.stderr[-2000:]
     assert json.loads(lines[-1]) == {"pyqtgraph at first paint": False, "sound backend at first paint": False,
-                                     "plots at first paint": False, "plots after": True}
+                                     "plots at first paint": False, "plots after": True,
+                                     "pyqtgraph imported on the interface thread": False,
+                                     "event loop ran while the plots were made": True}
 
 
 def test_the_plots_built_after_the_first_paint_show_what_the_window_had_given_them(make_studio, qtbot):
