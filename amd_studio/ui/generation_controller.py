@@ -249,6 +249,13 @@ class GenerationController(QObject):
 
     def shutdown(self) -> None:
         """Stop any job and join its thread (closing the window, or the end of a test)."""
+        if self._preload is not None:
+            # A model still loading cannot be stopped (it is an import): left running it would
+            # run on into the interpreter's shutdown. Its pool is Qt's global one.
+            from PySide6.QtCore import QThreadPool
+
+            QThreadPool.globalInstance().waitForDone()
+            self._preload = None
         for job in [j for j in [self._prediction, *self._retiring] if j is not None]:
             job.stop()
             job.worker.deleteLater()

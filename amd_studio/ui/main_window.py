@@ -710,6 +710,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self._prediction_timer.stop()  # no new job on a closing window
+        self.hide()  # what follows may wait for a model still loading: not on a frozen window
         self.plots.stop_building()
         if self._before_the_model is not None:
             self._before_the_model.stop()

@@ -134,6 +134,24 @@ def test_the_window_is_shown_before_the_model_has_loaded_and_says_it_is_loading(
     assert window.statusBar().currentMessage() == "Model ready"
 
 
+def test_closing_while_the_model_loads_lets_the_load_finish_before_the_window_goes(make_studio, qtbot, loaded_model):
+    """A load (an import) cannot be stopped: left running, it would run on into the interpreter's
+    shutdown and print a traceback at exit. The window hides, then waits for it."""
+    started, finished = threading.Event(), threading.Event()
+
+    def slow_load():
+        started.set()
+        threading.Event().wait(0.5)
+        finished.set()
+        return loaded_model
+
+    window = make_studio(holder=GeneratorHolder(slow_load))
+    qtbot.waitUntil(started.is_set, timeout=10_000)
+    window.close()
+    assert not window.isVisible()
+    assert finished.is_set()
+
+
 def test_a_model_that_fails_to_load_behind_the_window_is_reported(make_studio, qtbot):
     def broken():
         raise RuntimeError("weights are damaged")
