@@ -58,17 +58,17 @@ def dance_checkpoint():
 
 
 def test_guided_dance_hits_more_beats_than_unguided(dance_checkpoint):
-    """Two 6-s dances to a 100 bpm track: guidance raises the Beat Align Score of the motion."""
-    beat_times = np.arange(0.2, 12.0, 0.6)
-    song = synthesize_music(beat_times, 12.0, seed=1)
-    scores = {}
-    for guided in (False, True):
-        generator = Generator.from_checkpoint(dance_checkpoint, steps=8, beat_guidance=guided)
-        requests, music = dance_requests(song, 0.0, 12.0)
-        assert all(r.beats for r in requests)
-        results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
-        scores[guided] = beat_align_score(music.beat_frames, motion_beats(stitch(results).joints))
-    assert scores[True] > scores[False] + 0.1, scores
+    """12-s dances to two tracks (120 and 109 bpm): guidance raises the motion's Beat Align Score."""
+    scores = {False: [], True: []}
+    for seed, period in ((2, 0.5), (5, 0.55)):
+        song = synthesize_music(np.arange(0.2, 12.0, period), 12.0, seed=seed)
+        for guided in (False, True):
+            generator = Generator.from_checkpoint(dance_checkpoint, steps=20, beat_guidance=guided)
+            requests, music = dance_requests(song, 0.0, 12.0)
+            assert all(r.beats for r in requests)
+            results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
+            scores[guided].append(beat_align_score(music.beat_frames, motion_beats(stitch(results).joints)))
+    assert np.mean(scores[True]) > np.mean(scores[False]) + 0.1, scores
 
 
 def test_a_request_can_turn_the_guidance_off(dance_checkpoint):

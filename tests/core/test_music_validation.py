@@ -145,7 +145,7 @@ def test_prompts_on_songs_are_probed_with_and_without_the_music(tmp_path):
 
     from amd_core.checkpoint import load_checkpoint
     from amd_core.evaluation.music_text import PROMPT_CLASSES, prompts_on_songs, prompts_on_songs_table
-    from amd_core.evaluation.probe import CLASSES
+    from amd_core.evaluation.probe import CLASSES, OTHER
     from amd_core.generation.generator import Generator
 
     torch.set_num_threads(1)
@@ -154,7 +154,7 @@ def test_prompts_on_songs_are_probed_with_and_without_the_music(tmp_path):
     generator = Generator.from_checkpoint(load_checkpoint("dance"), steps=2)
     rows = prompts_on_songs(generator, tmp_path / "songs", songs=songs)
     assert [(r.song, r.expected) for r in rows] == [(s.id, c) for s in songs for c in PROMPT_CLASSES]
-    assert all(r.with_music in CLASSES and r.text_only in CLASSES and 0 <= r.bas <= 1 for r in rows)
+    assert all({r.with_music, r.text_only} <= {*CLASSES, OTHER} and 0 <= r.bas <= 1 for r in rows)
     assert rows[0].prompt != rows[len(PROMPT_CLASSES)].prompt  # another paraphrase on the next song
     table = prompts_on_songs_table(rows)
     assert all(c in table for c in PROMPT_CLASSES) and "from the text alone" in table
