@@ -29,6 +29,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from virtual_display import a_display
+
 CHILD_FLAG = "--child"
 
 
@@ -44,17 +46,8 @@ def main() -> None:
     args = parser.parse_args()
     compile_the_studio()
 
-    from pyvirtualdisplay import Display
-
-    display = None
-    if not os.environ.get("DISPLAY"):
-        display = Display(size=(1600, 1000), color_depth=24)
-        display.start()
-    try:
+    with a_display():
         rows = [launch(args) for _ in range(args.runs)]
-    finally:
-        if display is not None:
-            display.stop()
     report(rows, args.wait_model)
 
 

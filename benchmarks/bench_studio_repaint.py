@@ -16,24 +16,16 @@ import argparse
 import os
 import time
 
+from virtual_display import a_display
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0, help="how long each case runs")
     args = parser.parse_args()
 
-    from pyvirtualdisplay import Display
-
-    display = None
-    if not os.environ.get("DISPLAY"):
-        display = Display(size=(1600, 1000), color_depth=24)
-        display.start()
-    os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
-    try:
+    with a_display():
         run(args)
-    finally:
-        if display is not None:
-            display.stop()
 
 
 def timing_application():

@@ -13,6 +13,8 @@ import argparse
 import os
 import time
 
+from virtual_display import a_display
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -21,18 +23,8 @@ def main() -> None:
     parser.add_argument("--idle-seconds", type=float, default=3.0)
     args = parser.parse_args()
 
-    from pyvirtualdisplay import Display
-
-    display = None
-    if not os.environ.get("DISPLAY"):
-        display = Display(size=(1600, 1000), color_depth=24)
-        display.start()
-    os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
-    try:
+    with a_display():
         run(args)
-    finally:
-        if display is not None:
-            display.stop()
 
 
 def run(args) -> None:
