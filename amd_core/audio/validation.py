@@ -170,6 +170,15 @@ def songs_in_folder(folder: str | Path, songs: list[ValidationSong] | None = Non
     return found
 
 
+def songs_present(folder: str | Path, songs: list[ValidationSong] | None = None) -> list[tuple[ValidationSong, Path]]:
+    """`songs_in_folder`, refusing a folder that holds none of them (saying how to fill it)."""
+    found = songs_in_folder(folder, songs)
+    if not found:
+        raise InvalidInputError(f"{folder} holds none of the validation songs: copy them there with "
+                                "scripts/fetch_validation_songs.py")
+    return found
+
+
 def validation_song_hashes() -> set[str]:
     """SHA-256 of every validation song: training data must hold none of them."""
     return {song.sha256 for song in validation_songs()}

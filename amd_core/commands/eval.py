@@ -169,20 +169,26 @@ def _takes_music(model: str) -> bool:
         return False
 
 
+def _music_generator(args: argparse.Namespace):
+    """The music model's Generator with the command line's sampling choices."""
+    import torch
+
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.generation.generator import Generator
+
+    return Generator.from_checkpoint(
+        load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
+        dtype=torch.bfloat16 if args.bf16 else None)
+
+
 def _music_part(args: argparse.Namespace):
     """The music metrics, printed now and written to REPORT/music.md and music.json."""
     import json
 
-    import torch
-
-    from amd_core.checkpoint import load_checkpoint
     from amd_core.evaluation.music import evaluate_music, music_table
-    from amd_core.generation.generator import Generator
 
     _positive("music-dances", args.music_dances)
-    generator = Generator.from_checkpoint(
-        load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
-        dtype=torch.bfloat16 if args.bf16 else None)
+    generator = _music_generator(args)
     result = evaluate_music(generator, args.data, limit=args.music_dances, seed=args.seed,
                             log=lambda line: print(line, file=sys.stderr, flush=True))
     table = music_table(result)
@@ -198,19 +204,11 @@ def _real_songs_part(args: argparse.Namespace):
     """Dances to the real validation songs, printed and written to REPORT/real_songs.md and .json."""
     import json
 
-    import torch
-
-    from amd_core.audio.validation import songs_in_folder
-    from amd_core.checkpoint import load_checkpoint
+    from amd_core.audio.validation import songs_present
     from amd_core.evaluation.real_songs import dance_fids, evaluate_real_songs, real_dance_clips, real_songs_table
-    from amd_core.generation.generator import Generator
 
-    if not songs_in_folder(args.songs):  # said before the model loads
-        raise InvalidInputError(f"{args.songs} holds none of the validation songs: copy them there with "
-                                "scripts/fetch_validation_songs.py")
-    generator = Generator.from_checkpoint(
-        load_checkpoint(args.model), steps=args.steps, guidance=args.guidance, sampler=args.sampler,
-        dtype=torch.bfloat16 if args.bf16 else None)
+    songs_present(args.songs)  # said before the model loads
+    generator = _music_generator(args)
     dances = real_dance_clips(args.bandai) if args.bandai is not None else None
     rows = evaluate_real_songs(generator, args.songs, real_dances=dances, seed=args.seed,
                                log=lambda line: print(line, file=sys.stderr, flush=True))

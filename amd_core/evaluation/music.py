@@ -128,6 +128,12 @@ def scaled_fid(real: np.ndarray, generated: np.ndarray) -> float:
     return frechet_distance((real - mean) / std, (generated - mean) / std)
 
 
+def require_music_model(generator) -> None:
+    """Refuses a Generator whose model takes no music, naming one that does."""
+    if not generator.takes_music:
+        raise InvalidInputError("this model takes no music: evaluate a music model such as 'dance'")
+
+
 def shuffled_in_time(joints: np.ndarray, rng: np.random.Generator, block: int = SHUFFLE_BLOCK_FRAMES) -> np.ndarray:
     """The same frames in a random order of `block`-frame blocks (the Beat Align baseline)."""
     blocks = [joints[k:k + block] for k in range(0, len(joints), block)]
@@ -186,8 +192,7 @@ def evaluate_music(
     from amd_core.generation.stitching import stitch
 
     data_dir = Path(data_dir)
-    if not generator.takes_music:
-        raise InvalidInputError("this model takes no music: evaluate a music model such as 'dance'")
+    require_music_model(generator)
     tracks = read_music_tracks(data_dir)
     if not tracks:
         raise InvalidInputError(f"{data_dir} has no music tracks: run `amd data music --data {data_dir}` first")

@@ -54,18 +54,15 @@ def prompts_on_songs(generator, songs_folder: str | Path, seed: int = 0,
     from amd_core.audio.beats import beat_align_score, motion_beats
     from amd_core.audio.features import music_features
     from amd_core.audio.loading import load_audio
-    from amd_core.audio.validation import songs_in_folder
+    from amd_core.audio.validation import songs_present
+    from amd_core.evaluation.music import require_music_model
     from amd_core.evaluation.probe import probe
     from amd_core.evaluation.real_songs import shuffled_score
     from amd_core.features import features_to_joints
     from amd_core.generation.requests import SegmentRequest, SegmentResult
 
-    if not generator.takes_music:
-        raise InvalidInputError("this model takes no music: evaluate a music model such as 'dance'")
-    found = songs_in_folder(songs_folder) if songs is None else songs_in_folder(songs_folder, songs)
-    if not found:
-        raise InvalidInputError(f"{songs_folder} holds none of the validation songs: copy them there with "
-                                "scripts/fetch_validation_songs.py")
+    require_music_model(generator)
+    found = songs_present(songs_folder, songs)
     prompts = held_out_prompts()
 
     def generate(request):

@@ -96,17 +96,14 @@ def evaluate_real_songs(
     import time
 
     from amd_core.audio.loading import load_audio
-    from amd_core.audio.validation import songs_in_folder
+    from amd_core.audio.validation import songs_present
+    from amd_core.evaluation.music import require_music_model
     from amd_core.generation.dance import dance_requests
     from amd_core.generation.requests import SegmentResult
     from amd_core.generation.stitching import stitch
 
-    if not generator.takes_music:
-        raise InvalidInputError("this model takes no music: evaluate a music model such as 'dance'")
-    found = songs_in_folder(songs_folder)
-    if not found:
-        raise InvalidInputError(f"{songs_folder} holds none of the validation songs: copy them there with "
-                                "scripts/fetch_validation_songs.py")
+    require_music_model(generator)
+    found = songs_present(songs_folder)
     rows = []
     for song, path in found:
         audio = load_audio(path)

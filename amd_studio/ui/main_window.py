@@ -172,7 +172,7 @@ class MainWindow(QMainWindow):
         self.model_label.setObjectName("modelLabel")
         self._show_model(f"{self.model_name} (loads once the window is open)")
         self._painted = False
-        self._model_may_load = False  # once the plots are built after the first paint
+        # what runs once the plots are built after the first paint, before the model may load
         self._before_the_model: Piecewise | None = None
         self.stall_label = QLabel("")
         self.statusBar().addPermanentWidget(self.stall_label)
@@ -668,7 +668,6 @@ class MainWindow(QMainWindow):
         self.plots.build()
 
     def _let_the_model_load(self) -> None:
-        self._model_may_load = True
         self._before_the_model = Piecewise(self._import_the_model_loader(), self)
         self._before_the_model.finished.connect(self._preload_model)
         self._before_the_model.start()
@@ -688,7 +687,7 @@ class MainWindow(QMainWindow):
         self._prediction_timer.start()
 
     def _predict_durations(self) -> None:
-        if self._model_may_load:  # else started again once it may (`_let_the_model_load`)
+        if self._before_the_model is not None:  # else started again once it may (`_let_the_model_load`)
             self.generation.predict_durations()
 
     # ----- closing
