@@ -246,7 +246,8 @@ class Generator:
                     f"the model produced NaN or infinite motion at step {last.step} of segment "
                     f"{segment_index}: the checkpoint is broken; retrain it or load another"
                 )
-            yield Progress(segment_index, last.step, last.total, last.t, self._denormalised(last.x0[0]))
+            yield Progress(segment_index, last.step, last.total, last.t,
+                           lambda x0=last.x0: self._denormalised(x0[0]))
         yield self._denormalised(last.x0[0])
 
     def generate_segment(
@@ -278,8 +279,7 @@ class Generator:
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
-                yield Progress(item.segment_index, item.step, item.total_steps, item.t,
-                               self._finished_rows(previous, item.preview_features))
+                yield item.then(lambda rows: self._finished_rows(previous, rows))
             else:
                 item = self._finished_rows(previous, item)
                 extra = {"seam": self.seam if joined else "none"}
@@ -353,7 +353,7 @@ class Generator:
         for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction,
                                          sampling=request.sampling):
             if isinstance(item, Progress):
-                yield Progress(item.segment_index, item.step, item.total_steps, item.t, item.preview_features[rows:])
+                yield item.then(lambda features: features[rows:])
             else:
                 yield item[rows:]
 

@@ -75,8 +75,7 @@ def generate_inbetween(
     finish = lambda rows: _finished(generator, rows, previous if joined else None, following_rows, guidance)  # noqa: E731
     for item in generator.sample_features(cond, request.seed, index, inpaint, correction, sampling=request.sampling):
         if isinstance(item, Progress):
-            yield Progress(item.segment_index, item.step, item.total_steps, item.t,
-                           finish(window.segment(item.preview_features)))
+            yield item.then(lambda rows: finish(window.segment(rows)))
         else:
             rows = finish(window.segment(item))
             extra = {"seam": generator.seam if joined else "none", "inbetween": window.end_rows}

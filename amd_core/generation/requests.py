@@ -6,7 +6,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -85,15 +87,28 @@ class SegmentRequest:
             object.__setattr__(self, "path", tuple((float(x), float(z)) for x, z in points))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Progress:
-    """One sampling step of one segment; `preview_features` is the current x0 estimate."""
+    """One sampling step of one segment; `preview_features` is the current x0 estimate.
+
+    The estimate is made only when read: a step's preview (denormalised, joined to the previous
+    segment, its feet planted) costs milliseconds, and most consumers read few of them (the
+    command line none, the studio ten a second)."""
 
     segment_index: int
     step: int
     total_steps: int
     t: int
-    preview_features: np.ndarray  # (F, 263), denormalised
+    preview: np.ndarray | Callable[[], np.ndarray]  # (F, 263) denormalised, or what makes it
+
+    @cached_property
+    def preview_features(self) -> np.ndarray:
+        return self.preview() if callable(self.preview) else self.preview
+
+    def then(self, finish: Callable[[np.ndarray], np.ndarray]) -> "Progress":
+        """The same step whose preview is `finish` of this one's, made when read."""
+        return Progress(self.segment_index, self.step, self.total_steps, self.t,
+                        lambda: finish(self.preview_features))
 
     @property
     def fraction(self) -> float:
