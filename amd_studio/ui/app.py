@@ -18,7 +18,7 @@ def keep_gpu_compiler_out() -> None:
     """Let torch load after the window's OpenGL view exists, on the worker thread.
 
     The studio samples on the CPU, where torch never needs triton (a GPU kernel compiler), but
-    torch._dynamo (imported by transformers when the text encoder loads) imports it when it is
+    torch._dynamo (which text-encoder libraries such as transformers import) imports it when it is
     installed, and triton's bundled LLVM crashes the process once Mesa's software GL (llvmpipe,
     itself LLVM) is initialised. Marked absent, it is never loaded, so the window opens first
     and the model loads behind it. Costs nothing: it imports nothing.
