@@ -48,6 +48,9 @@ def checkpoint_loader(model: str, steps: int | None = None) -> GeneratorFactory:
     def load() -> LoadedModel:
         import os
 
+        from amd_core.torch_libraries import preload_torch_libraries
+
+        preload_torch_libraries()  # the window stays responsive while torch's libraries map
         import torch
 
         from amd_core.checkpoint import load_checkpoint
