@@ -25,6 +25,7 @@ from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE,
 from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, annealed_steps, sample_progressive
 from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.generation.foot_guidance import plant_feet
+from amd_core.generation.stance_lock import lock_segment_feet
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
@@ -289,8 +290,8 @@ class Generator:
                 yield SegmentResult(index, request.prompt, request.seed, frames, item, duration, extra=extra)
 
     def _finished_rows(self, previous: SegmentResult | None, rows: np.ndarray) -> np.ndarray:
-        """The sampled rows joined to the previous segment (the seam method), low-passed and with
-        their planted feet's slip taken out of the root's travel."""
+        """The sampled rows joined to the previous segment (the seam method), low-passed, with
+        their planted feet's slip taken out of the root's travel and the feet held on the floor."""
         joined = previous is not None and self.past_frames > 0
         if joined and self.seam == "inertialize":
             rows = inertialize(previous.features, rows, self.seam_frames)
@@ -298,6 +299,7 @@ class Generator:
             rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
         if self.plant_feet > 0:
             rows = plant_feet(rows, self.plant_feet)
+            rows = lock_segment_feet(rows, self.plant_feet)
         return rows
 
     def _with_beat_guidance(self, request: SegmentRequest, frames: int, correction):

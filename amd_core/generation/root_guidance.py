@@ -21,6 +21,10 @@ and the guidance may ask at most `PACE_MARGIN` times that (at most `MAX_SPEED`),
 prompt that stands (under `STANDING_PACE`), `STANDING_SPEED`. A wave pulled 4 m would slide its planted feet across the floor; a walk may
 stride out. A mark farther than that is replaced by the reachable point on the way to it,
 and the result says so.
+
+The legs in an estimate were drawn for the model's own travel; each estimate's planted feet are
+therefore held where they landed on the re-planned root (`stance_lock`), so the strides follow
+the new pace instead of sliding by the difference.
 """
 
 from __future__ import annotations
@@ -32,7 +36,8 @@ import torch
 from scipy.ndimage import gaussian_filter1d
 
 from amd_core.errors import InvalidInputError
-from amd_core.features import root_trajectory
+from amd_core.features import LAYOUT, root_trajectory
+from amd_core.generation.stance_lock import lock_segment_feet
 from amd_core.normalizer import Normalizer
 from amd_core.rotations import qrot, yaw_quaternion
 from amd_core.stage import Mark
@@ -51,6 +56,11 @@ TURN_SMOOTHING = 3.0     # frames (Gaussian sigma) over which heading changes ar
 # reads as a jolt (20 frames from frame 5 put the seams' peak jerk at 1.4x the unguided ones).
 PATH_BLEND_FRAMES = 30
 PATH_BLEND_START = FADE_IN_FRAMES
+# Every estimate's planted feet are held still on the guided root (`stance_lock`): the legs drawn
+# for the model's own travel would otherwise slide by the difference (walks toward marks: 65% of
+# contact frames sliding against 43% unguided; held in every estimate 28%, and once more on the
+# finished segment 18%: own tuning prompts and marks, not the benchmark's).
+STANCE_LOCK = 1.0
 
 
 def _padded(root_rows: np.ndarray) -> np.ndarray:
@@ -84,6 +94,7 @@ class RootGuidance:
         self.before = np.asarray(before, dtype=np.float64).reshape(-1, 4)
         self.mean = np.asarray(normalizer.mean[:4], dtype=np.float64)
         self.std = np.asarray(normalizer.std[:4], dtype=np.float64)
+        self.normalizer = normalizer
         self.frames = frames
         self.mark = mark
         self.start = self._start()
@@ -213,14 +224,29 @@ class RootGuidance:
             if self.calls < self.pace_steps:
                 return x0
         corrected = x0.clone()
-        corrected[0, :, :4] = torch.from_numpy((self.replan(root) - self.mean) / self.std).to(x0)
+        planned = self.replan(root)
+        corrected[0, :, :4] = torch.from_numpy((planned - self.mean) / self.std).to(x0)
+        if STANCE_LOCK > 0:
+            corrected[0] = self._feet_held(corrected[0], planned)
         return corrected
 
+    def _feet_held(self, estimate: torch.Tensor, planned: np.ndarray) -> torch.Tensor:
+        """One normalised estimate (F, 263) with its planted feet held still on the planned root."""
+        rows = self.normalizer.denormalize(estimate.double().cpu().numpy())
+        rows[:, :4] = planned
+        locked = self.normalizer.normalize(lock_segment_feet(rows, STANCE_LOCK).astype(np.float64))
+        held = estimate.clone()
+        held[:, LAYOUT.ric] = torch.from_numpy(np.asarray(locked[:, LAYOUT.ric])).to(estimate)
+        return held
+
     def finish(self, features: np.ndarray) -> np.ndarray:
-        """The final features (F, 263), denormalised, re-planned once more (after the seam blend)."""
-        out = np.array(features, dtype=np.float32, copy=True)
-        out[:, :4] = self.replan(out[:, :4].astype(np.float64))
-        return out
+        """The final features (F, 263), denormalised, re-planned once more (after the seam blend)
+        and with their planted feet held on the re-planned root."""
+        out = np.array(features, dtype=np.float64, copy=True)
+        out[:, :4] = self.replan(out[:, :4])
+        if STANCE_LOCK > 0:
+            return lock_segment_feet(out, STANCE_LOCK)
+        return out.astype(np.float32)
 
     def report(self, features: np.ndarray) -> dict:
         """How close the motion came: end-point error (m), facing error (degrees), path deviation (m)."""
