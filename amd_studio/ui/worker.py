@@ -275,12 +275,13 @@ class PredictionWorker(QObject):
             self.finished.emit(self._cancel.is_set())
 
     def _run(self) -> None:
-        from amd_core.duration.model import CLASS_FRAMES
-
         try:
             loaded = self._holder.get()
         except Exception:  # noqa: BLE001 - Generate reports a model that does not load
             return
+        # imports torch: only once the model's loader has mapped its libraries (see load())
+        from amd_core.duration.model import CLASS_FRAMES
+
         self.model_ready.emit(loaded)
         generator = loaded.generator
         for segment_id, prompt in self._items:
