@@ -11,7 +11,7 @@ positions change; the pose solve and foot lock downstream reconcile the legs' bo
 
 The generator also holds the feet of every finished segment (with its planted-feet setting,
 `plant_feet`; 0 leaves the model's own feet). Measured on tuning timelines: planted frames
-sliding faster than 0.25 m/s 37% -> 19%; the feet's peak acceleration 59 -> 85 m/s^2, inside
+sliding faster than 0.25 m/s 21% -> 11%; the feet's peak acceleration 59 -> 85 m/s^2, inside
 captured motion's (up to 102 m/s^2): a held foot stops on landing as a real one does.
 """
 
@@ -27,7 +27,12 @@ from amd_core.skeleton import FOOT_JOINTS
 PLANTED = 0.5      # contact weight from which a frame belongs to a stance
 RAMP_FRAMES = 4    # frames of the swing either side over which a held foot eases back to its drawn path
 MAX_HOLD = 0.2     # metres a foot is moved at most: a stance drifting farther is a pivot or a shuffle
-SEAM_FRAMES = 10   # a segment's first frames join the previous one (its seam blend): left alone
+# The hold eases in over a segment's first SEAM_FRAMES after SEAM_START. A stance that goes on
+# from the previous segment is held where the seam finds it, so the seam does not move; eased in
+# only after the seam blend's 10 frames, those frames slid twice as often as the rest (own
+# tuning paths: 48% of planted frames against 9%).
+SEAM_START = 0
+SEAM_FRAMES = 5
 
 
 def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0) -> np.ndarray:
@@ -55,10 +60,9 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0) -> np
 
 
 def lock_segment_feet(rows: np.ndarray, strength: float = 1.0) -> np.ndarray:
-    """`lock_stance_feet` on one segment, eased in after the frames its seam with the previous
-    segment owns (SEAM_FRAMES, then as many to reach `strength`), so the seam is left alone."""
+    """`lock_stance_feet` on one segment, eased in over its first frames (SEAM_START, SEAM_FRAMES)."""
     k = np.arange(len(rows))
-    ease = np.clip((k - SEAM_FRAMES) / SEAM_FRAMES, 0.0, 1.0)
+    ease = np.clip((k - SEAM_START) / SEAM_FRAMES, 0.0, 1.0)
     return lock_stance_feet(rows, strength * ease * ease * (3.0 - 2.0 * ease)).astype(np.float32)
 
 
@@ -71,6 +75,8 @@ def _held_offsets(floor: np.ndarray, weight: np.ndarray) -> np.ndarray:
     for start, end in runs:
         share = np.maximum(weight[start:end, None], 1e-3)  # a merged gap's frames count a little
         spot = (share * floor[start:end]).sum(0) / share.sum()
+        if start == 0:  # a stance going on from the previous segment stays where it was planted
+            spot = floor[0]
         offset = spot - floor[start:end]
         far = np.linalg.norm(offset, axis=-1).max()
         shift[start:end] = offset * min(1.0, MAX_HOLD / far) if far > 0 else offset
