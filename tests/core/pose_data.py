@@ -22,9 +22,10 @@ REAL_CLIPS = (
 )
 
 
-@lru_cache(maxsize=1)
-def generated_timeline():
-    """The shipped default model's StitchedMotion of PROMPTS (seeds 0, 1, 2, lengths predicted)."""
+@lru_cache(maxsize=2)
+def generated_timeline(plant_feet: float | None = None):
+    """The shipped default model's StitchedMotion of PROMPTS (seeds 0, 1, 2, lengths predicted);
+    `plant_feet` 0 keeps the model's own feet (the sampler's planting and stance hold off)."""
     import torch
 
     from amd_core.checkpoint import load_checkpoint
@@ -35,7 +36,8 @@ def generated_timeline():
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        generator = Generator.from_checkpoint(load_checkpoint("default"), steps=STEPS)
+        settings = {} if plant_feet is None else {"plant_feet": plant_feet}
+        generator = Generator.from_checkpoint(load_checkpoint("default"), steps=STEPS, **settings)
         requests = [SegmentRequest(prompt, None, seed) for seed, prompt in enumerate(PROMPTS)]
         results = [item for item in generator.generate_timeline(requests) if isinstance(item, SegmentResult)]
     finally:

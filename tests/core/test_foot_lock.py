@@ -97,7 +97,8 @@ def test_a_real_walk_with_synthetic_slide_is_pinned_back(shared_data, real_level
 
 
 def test_generated_feet_slide_less_than_real_ones_once_locked(real_level):
-    timeline = generated_timeline()
+    # The model's own feet, unplanted by the sampler: what the export's lock has to pin at worst.
+    timeline = generated_timeline(plant_feet=0.0)
     rigid = posed_motion(timeline.joints, timeline.features, timeline.seam_frames, foot_lock=False)
     locked = posed_motion(timeline.joints, timeline.features, timeline.seam_frames)
     contacts = locked.contacts
