@@ -280,25 +280,31 @@ class Generator:
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
-                yield item.then(lambda rows: self._finished_rows(previous, rows))
+                yield item.then(lambda rows: self._finished_rows(previous, rows, guidance))
             else:
-                item = self._finished_rows(previous, item)
+                item = self._finished_rows(previous, item, guidance)
                 extra = {"seam": self.seam if joined else "none"}
                 if guidance is not None:
-                    item = guidance.finish(item)
                     extra["stage"] = guidance.report(item)
                 yield SegmentResult(index, request.prompt, request.seed, frames, item, duration, extra=extra)
 
-    def _finished_rows(self, previous: SegmentResult | None, rows: np.ndarray) -> np.ndarray:
-        """The sampled rows joined to the previous segment (the seam method), low-passed, with
-        their planted feet's slip taken out of the root's travel and the feet held on the floor."""
+    def _finished_rows(self, previous: SegmentResult | None, rows: np.ndarray, guidance=None) -> np.ndarray:
+        """The sampled rows joined to the previous segment (the seam method), with their planted
+        feet's slip taken out of the root's travel, low-passed, re-planned onto their mark or path
+        (`guidance`) and their planted feet held on the floor."""
         joined = previous is not None and self.past_frames > 0
         if joined and self.seam == "inertialize":
             rows = inertialize(previous.features, rows, self.seam_frames)
-        if self.smoothing > 0:
-            rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
         if self.plant_feet > 0:
             rows = plant_feet(rows, self.plant_feet)
+        # Low-passed after the root's planting (whose corrections would otherwise kink the seam:
+        # own tuning timelines' peak seam jerk 186 -> 164 m/s^3) and before the feet are held
+        # (filtered, a hold's first and last frames move again: sliding 11.7% -> 13.9%).
+        if self.smoothing > 0:
+            rows = smooth_rows(previous.features if joined else None, rows, self.smoothing)
+        if guidance is not None:
+            rows = guidance.finish(rows)  # holds the feet on the re-planned root itself
+        elif self.plant_feet > 0:
             rows = lock_segment_feet(rows, self.plant_feet)
         return rows
 

@@ -11,7 +11,7 @@ positions change; the pose solve and foot lock downstream reconcile the legs' bo
 
 The generator also holds the feet of every finished segment (with its planted-feet setting,
 `plant_feet`; 0 leaves the model's own feet). Measured on tuning timelines: planted frames
-sliding faster than 0.25 m/s 21% -> 11%; the feet's peak acceleration 59 -> 85 m/s^2, inside
+sliding faster than 0.25 m/s 21% -> 12%; the feet's peak acceleration 59 -> 85 m/s^2, inside
 captured motion's (up to 102 m/s^2): a held foot stops on landing as a real one does.
 """
 

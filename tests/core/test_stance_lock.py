@@ -85,3 +85,20 @@ def test_a_walk_guided_to_a_mark_keeps_its_feet_planted(monkeypatch):
     # Pulled to the mark, the model's own legs slide; held, no more than the walk left alone.
     assert sliding_share(held) < 0.5 * sliding_share(loose)
     assert sliding_share(held) <= sliding_share(alone) + 0.05
+
+
+def test_held_feet_keep_a_walks_seam_smooth():
+    from amd_core.evaluation.seams import seam_jerk_curve
+
+    torch.set_num_threads(1)
+    checkpoint = load_checkpoint("default")
+    requests = [SegmentRequest("a person walks forward", 80, 6), SegmentRequest("someone walks ahead", 100, 7)]
+
+    def seam_peak(**settings) -> float:
+        generator = Generator.from_checkpoint(checkpoint, steps=10, **settings)
+        motion = stitch([r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)])
+        return float(seam_jerk_curve(motion.joints, motion.seam_frames[0]).max())
+
+    # The root's planting and the holds come before and after the low-pass: the seam stays as
+    # smooth as with the model's own feet (a planting after the low-pass doubled it).
+    assert seam_peak() <= 1.25 * seam_peak(plant_feet=0.0)
