@@ -16,7 +16,9 @@ from amd_core.skeleton import TARGET_BONE_LENGTHS, bone_lengths
 
 @pytest.fixture(scope="module")
 def timeline():
-    return generated_timeline()
+    # The model's own joints (no planted-feet hold, which moves feet up to 20 cm off the legs the
+    # network drew: the solve's 99th-percentile error 22 -> 65 mm), as the model stretches them.
+    return generated_timeline(plant_feet=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +42,8 @@ def test_generated_bones_stretch_and_the_solved_ones_do_not(timeline, rigid):
 def test_the_solve_follows_the_generated_joints_and_keeps_the_root_path(timeline, rigid):
     np.testing.assert_array_equal(rigid.root_positions, timeline.joints[:, 0].astype(np.float64))
     errors = _errors_mm(rigid.joints(), timeline.joints)
-    # Measured on this timeline (10 steps of the shipped model, bones changing length by 18%
-    # on average and 64% at the right wrist): median 8.4 mm, 99th percentile 51 mm, the worst
-    # joint 67 mm (the right elbow). Bones the model stretched cannot be followed on fixed
+    # Measured on this timeline (10 steps of the shipped model, its own feet): median 2.7 mm,
+    # 99th percentile 22 mm, the worst joint 110 mm (an ankle on a segment's last frame). Bones the model stretched cannot be followed on fixed
     # ones; the least-squares solve spreads what is left over the chain.
     assert np.median(errors) < 15.0
     assert np.percentile(errors, 99) < 70.0
