@@ -79,6 +79,8 @@ def checkpoint_loader(model: str, steps: int | None = None) -> GeneratorFactory:
 class GeneratorHolder:
     """Builds the generator once, on first use, on whichever thread asks (the worker's)."""
 
+    GATE_TIMEOUT = 10.0  # seconds a load waits at most for the window's own imports
+
     def __init__(self, factory: GeneratorFactory):
         self._factory = factory
         self._generator = None
@@ -86,10 +88,27 @@ class GeneratorHolder:
         # One model call at a time: generation and duration prediction run on different
         # threads, and text tokenisers are not safe to share between threads.
         self.use = threading.Lock()
+        self._may_load = threading.Event()
+        self._may_load.set()
+
+    def hold_loading(self) -> None:
+        """Make a load wait for `allow_loading` (or GATE_TIMEOUT).
+
+        The model's loader maps torch's libraries with the interpreter lock released; another
+        thread importing a compiled module meanwhile waits for the system's loader lock while
+        holding the interpreter lock, and the interface stops for as long (0.3-1 s with the
+        window's plotting library importing behind it). So the window holds a load, even one
+        asked for by an early Generate, until its own imports are done.
+        """
+        self._may_load.clear()
+
+    def allow_loading(self) -> None:
+        self._may_load.set()
 
     def get(self):
         with self._lock:
             if self._generator is None:
+                self._may_load.wait(self.GATE_TIMEOUT)
                 self._generator = self._factory()
             return self._generator
 
