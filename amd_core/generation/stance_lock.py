@@ -1,4 +1,5 @@
-"""Planted feet held still on the floor inside a denoising estimate, for guided segments.
+"""Planted feet held still on the floor: in the denoising estimates of guided segments, and in
+every finished segment.
 
 Root guidance (`root_guidance`) moves an estimate's root toward a mark or along a path and
 leaves the legs as the network drew them for its own, unguided travel: the strides no longer
@@ -80,9 +81,6 @@ def _held_offsets(floor: np.ndarray, weight: np.ndarray) -> np.ndarray:
         offset = spot - floor[start:end]
         far = np.linalg.norm(offset, axis=-1).max()
         shift[start:end] = offset * min(1.0, MAX_HOLD / far) if far > 0 else offset
-    ease = np.zeros(frames)
-    for start, end in runs:
-        ease[start:end] = 1.0
     # The swing frames next to a stance carry part of its offset: before it, the foot comes onto
     # its spot; after it, it leaves. Gaps shorter than two ramps share them.
     for first, second in zip([None] + runs, runs + [None]):
