@@ -61,6 +61,10 @@ PATH_BLEND_START = FADE_IN_FRAMES
 # contact frames sliding against 43% unguided; held in every estimate 28%, and once more on the
 # finished segment 18%: own tuning prompts and marks, not the benchmark's).
 STANCE_LOCK = 1.0
+# A guided root turns and stretches more than the model's own, so its feet may be held farther
+# off the drawn ones than an unguided segment's (`stance_lock.MAX_HOLD`): own tuning paths' first
+# 20 frames 19% of planted frames sliding at 0.2 m, 9% at 0.35 m (unguided 10%).
+GUIDED_MAX_HOLD = 0.35
 
 
 def _padded(root_rows: np.ndarray) -> np.ndarray:
@@ -234,7 +238,7 @@ class RootGuidance:
         """One normalised estimate (F, 263) with its planted feet held still on the planned root."""
         rows = self.normalizer.denormalize(estimate.double().cpu().numpy())
         rows[:, :4] = planned
-        locked = self.normalizer.normalize(lock_segment_feet(rows, STANCE_LOCK).astype(np.float64))
+        locked = self.normalizer.normalize(lock_segment_feet(rows, STANCE_LOCK, GUIDED_MAX_HOLD).astype(np.float64))
         held = estimate.clone()
         held[:, LAYOUT.ric] = torch.from_numpy(np.asarray(locked[:, LAYOUT.ric])).to(estimate)
         return held
@@ -245,7 +249,7 @@ class RootGuidance:
         out = np.array(features, dtype=np.float64, copy=True)
         out[:, :4] = self.replan(out[:, :4])
         if STANCE_LOCK > 0:
-            return lock_segment_feet(out, STANCE_LOCK)
+            return lock_segment_feet(out, STANCE_LOCK, GUIDED_MAX_HOLD)
         return out.astype(np.float32)
 
     def report(self, features: np.ndarray) -> dict:

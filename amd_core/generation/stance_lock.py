@@ -36,10 +36,11 @@ SEAM_START = 0
 SEAM_FRAMES = 5
 
 
-def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0) -> np.ndarray:
+def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:
     """Features (F, 263), denormalised, with each planted foot joint held still during its stances.
 
-    `strength` (a number, or one per frame) is how far toward the held spot: 0 leaves a frame alone.
+    `strength` (a number, or one per frame) is how far toward the held spot: 0 leaves a frame alone;
+    `max_hold` is how far (metres) a foot may be moved.
     """
     out = np.array(rows, dtype=np.float64, copy=True)
     if np.all(np.asarray(strength) <= 0) or len(out) < 3:
@@ -51,7 +52,7 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0) -> np
     strength = np.broadcast_to(np.asarray(strength, dtype=np.float64), (len(out),))
     for column, joint in enumerate(FOOT_JOINTS):
         floor = joints[:, joint, [0, 2]]
-        shift = _held_offsets(floor, weights[:, column])
+        shift = _held_offsets(floor, weights[:, column], max_hold)
         world = joints[:, joint].copy()
         world[:, [0, 2]] = floor + strength[:, None] * shift
         offset = world - np.stack([root[:, 0], np.zeros(len(out)), root[:, 2]], -1)
@@ -60,14 +61,14 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0) -> np
     return out
 
 
-def lock_segment_feet(rows: np.ndarray, strength: float = 1.0) -> np.ndarray:
+def lock_segment_feet(rows: np.ndarray, strength: float = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:
     """`lock_stance_feet` on one segment, eased in over its first frames (SEAM_START, SEAM_FRAMES)."""
     k = np.arange(len(rows))
     ease = np.clip((k - SEAM_START) / SEAM_FRAMES, 0.0, 1.0)
-    return lock_stance_feet(rows, strength * ease * ease * (3.0 - 2.0 * ease)).astype(np.float32)
+    return lock_stance_feet(rows, strength * ease * ease * (3.0 - 2.0 * ease), max_hold).astype(np.float32)
 
 
-def _held_offsets(floor: np.ndarray, weight: np.ndarray) -> np.ndarray:
+def _held_offsets(floor: np.ndarray, weight: np.ndarray, max_hold: float) -> np.ndarray:
     """(F, 2) how far to move one foot joint: onto its stance's spot while planted, easing back
     to nothing over the swing's first and last RAMP_FRAMES, so no frame jumps."""
     frames = len(floor)
@@ -80,7 +81,7 @@ def _held_offsets(floor: np.ndarray, weight: np.ndarray) -> np.ndarray:
             spot = floor[0]
         offset = spot - floor[start:end]
         far = np.linalg.norm(offset, axis=-1).max()
-        shift[start:end] = offset * min(1.0, MAX_HOLD / far) if far > 0 else offset
+        shift[start:end] = offset * min(1.0, max_hold / far) if far > 0 else offset
     # The swing frames next to a stance carry part of its offset: before it, the foot comes onto
     # its spot; after it, it leaves. Gaps shorter than two ramps share them.
     for first, second in zip([None] + runs, runs + [None]):
