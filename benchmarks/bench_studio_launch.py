@@ -106,51 +106,33 @@ def child(argv: list[str]) -> None:
     app.main(argv)
 
 
-class Heartbeat:
-    """A timer every `interval_ms` on the interface thread: each late tick is a gap it was busy."""
-
-    def __init__(self, interval_ms: int = 5):
-        from PySide6.QtCore import Qt, QTimer
-
-        self.interval = interval_ms / 1000.0
-        self.gaps: list[tuple[float, float]] = []  # (when the late tick came, seconds beyond the interval)
-        self._timer = QTimer()
-        self._timer.setTimerType(Qt.TimerType.PreciseTimer)
-        self._timer.setInterval(interval_ms)
-        self._timer.timeout.connect(self._tick)
-
-    def start(self) -> None:
-        self._last = time.time()
-        self._timer.start()
-
-    def _tick(self) -> None:
-        now = time.time()
-        self.gaps.append((now, now - self._last - self.interval))
-        self._last = now
-
-    def longest_between(self, start: float, end: float) -> float:
-        """The longest gap after the one `start` fell in, up to the one `end` fell in (the first
-        tick after a moment ends the gap it fell in)."""
-        self._tick()
-        after = [when for when, _ in self.gaps]
-        first = next((n for n, when in enumerate(after) if when > start), len(after))
-        last = next(n for n, when in enumerate(after) if when >= end)
-        return max((gap for _, gap in self.gaps[first:last + 1]), default=0.0)
+def longest_between(meter, start: float, end: float) -> float:
+    """The longest gap of `meter` (a StallMeter on time.time) after the one `start` fell in, up to
+    the one `end` fell in (the first tick after a moment ends the gap it fell in); the gap going
+    on now counts as one ending now."""
+    now = time.time()
+    after = [*meter.tick_times, now]
+    gaps = [*meter.stalls, now - (meter.tick_times[-1] if meter.tick_times else now) - meter.interval]
+    first = next((n for n, when in enumerate(after) if when > start), len(after))
+    last = next(n for n, when in enumerate(after) if when >= end)
+    return max(gaps[first:last + 1], default=0.0)
 
 
 def watch(window, times: dict[str, float], wait_model: bool) -> None:
     from PySide6.QtCore import QEvent, QObject, QTimer
 
-    heartbeat = Heartbeat()
+    from amd_studio.ui.stall_meter import StallMeter
+
+    heartbeat = StallMeter(clock=time.time)  # a 5 ms tick, as the studio's own meter
 
     def finish_when_all_done() -> None:
         if "first paint" not in times or "plots shown" not in times:
             return
         if wait_model and "model ready" not in times:
             return
-        times["longest gap to plots"] = heartbeat.longest_between(0.0, times["plots shown"])
+        times["longest gap to plots"] = longest_between(heartbeat, 0.0, times["plots shown"])
         if wait_model:  # while the model loads on its thread, once the plots are there
-            times["longest gap to model"] = heartbeat.longest_between(times["plots shown"], times["model ready"])
+            times["longest gap to model"] = longest_between(heartbeat, times["plots shown"], times["model ready"])
         print(json.dumps(times), flush=True)
         os._exit(0)  # the measurement is over: no close prompts, no waiting for threads
 

@@ -35,6 +35,7 @@ import numpy as np
 import torch
 from scipy.ndimage import gaussian_filter1d
 
+from amd_core.easing import smoothstep
 from amd_core.errors import InvalidInputError
 from amd_core.features import LAYOUT, root_trajectory
 from amd_core.generation.stance_lock import lock_segment_feet
@@ -74,11 +75,6 @@ def _padded(root_rows: np.ndarray) -> np.ndarray:
 
 def _wrap(angle):
     return np.arctan2(np.sin(angle), np.cos(angle))
-
-
-def _smoothstep(s: np.ndarray) -> np.ndarray:
-    s = np.clip(s, 0.0, 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 def _direction(step: np.ndarray) -> np.ndarray:
@@ -162,7 +158,7 @@ class RootGuidance:
         if self.path is not None:
             planned = self._along_path(position)
         else:
-            planned = position + _smoothstep(fade)[:, None] * (self.goal - position[-1])
+            planned = position + smoothstep(fade)[:, None] * (self.goal - position[-1])
         # Turn the body with its change of travel direction, as far as it is travelling.
         steps, new_steps = np.diff(position, axis=0), np.diff(planned, axis=0)
         turn = np.zeros(frames)
@@ -171,10 +167,10 @@ class RootGuidance:
         own = np.where(still, heading[1:], _direction(steps))
         turn[1:] = moving * _wrap(_direction(new_steps) - own)
         turn = gaussian_filter1d(np.unwrap(turn), TURN_SMOOTHING, mode="nearest")
-        turn *= _smoothstep((k - FADE_IN_FRAMES // 2) / FADE_IN_FRAMES)
+        turn *= smoothstep((k - FADE_IN_FRAMES // 2) / FADE_IN_FRAMES)
         new_heading = heading + turn
         if self.mark is not None and self.mark.facing is not None:
-            late = _smoothstep((k - frames / 2) / (frames / 2 - 1))
+            late = smoothstep((k - frames / 2) / (frames / 2 - 1))
             new_heading = new_heading + late * _wrap(self.mark.facing - new_heading[-1])
         return self._channels(root, planned, new_heading)
 
@@ -187,7 +183,7 @@ class RootGuidance:
         # Eased onto the path (zero slope at both ends of the blend): a linear ramp would kink
         # the root's velocity where it starts and ends, a jerk at the seam.
         k = np.arange(len(position))
-        blend = _smoothstep((k - PATH_BLEND_START) / PATH_BLEND_FRAMES)[:, None]
+        blend = smoothstep((k - PATH_BLEND_START) / PATH_BLEND_FRAMES)[:, None]
         return position * (1 - blend) + on_path * blend
 
     @staticmethod
@@ -238,9 +234,9 @@ class RootGuidance:
         """One normalised estimate (F, 263) with its planted feet held still on the planned root."""
         rows = self.normalizer.denormalize(estimate.double().cpu().numpy())
         rows[:, :4] = planned
-        locked = self.normalizer.normalize(lock_segment_feet(rows, STANCE_LOCK, GUIDED_MAX_HOLD).astype(np.float64))
+        locked = self.normalizer.normalize(lock_segment_feet(rows, STANCE_LOCK, GUIDED_MAX_HOLD))
         held = estimate.clone()
-        held[:, LAYOUT.ric] = torch.from_numpy(np.asarray(locked[:, LAYOUT.ric])).to(estimate)
+        held[:, LAYOUT.ric] = torch.from_numpy(locked[:, LAYOUT.ric]).to(estimate)
         return held
 
     def finish(self, features: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from amd_core.easing import smoothstep
 from amd_core.features import LAYOUT, features_to_joints, root_trajectory
 from amd_core.generation.foot_guidance import contact_weights
 from amd_core.rotations import qrot
@@ -63,9 +64,8 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
 
 def lock_segment_feet(rows: np.ndarray, strength: float = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:
     """`lock_stance_feet` on one segment, eased in over its first frames (SEAM_START, SEAM_FRAMES)."""
-    k = np.arange(len(rows))
-    ease = np.clip((k - SEAM_START) / SEAM_FRAMES, 0.0, 1.0)
-    return lock_stance_feet(rows, strength * ease * ease * (3.0 - 2.0 * ease), max_hold).astype(np.float32)
+    ease = smoothstep((np.arange(len(rows)) - SEAM_START) / SEAM_FRAMES)
+    return lock_stance_feet(rows, strength * ease, max_hold).astype(np.float32)
 
 
 def _held_offsets(floor: np.ndarray, weight: np.ndarray, max_hold: float) -> np.ndarray:
@@ -84,22 +84,16 @@ def _held_offsets(floor: np.ndarray, weight: np.ndarray, max_hold: float) -> np.
         shift[start:end] = offset * min(1.0, max_hold / far) if far > 0 else offset
     # The swing frames next to a stance carry part of its offset: before it, the foot comes onto
     # its spot; after it, it leaves. Gaps shorter than two ramps share them.
-    for first, second in zip([None] + runs, runs + [None]):
-        gap_start = 0 if first is None else first[1]
-        gap_end = frames if second is None else second[0]
-        for k in range(gap_start, gap_end):
-            if first is not None and k - gap_start < RAMP_FRAMES:
-                fade = _smooth(1.0 - (k - gap_start + 1) / (RAMP_FRAMES + 1))
-                shift[k] += fade * shift[gap_start - 1]
-            if second is not None and gap_end - 1 - k < RAMP_FRAMES:
-                fade = _smooth(1.0 - (gap_end - k) / (RAMP_FRAMES + 1))
-                shift[k] += fade * shift[gap_end]
+    fades = smoothstep(1.0 - np.arange(1, RAMP_FRAMES + 1) / (RAMP_FRAMES + 1))
+    for index, (start, end) in enumerate(runs):
+        gap_before = runs[index - 1][1] if index > 0 else 0
+        gap_after = runs[index + 1][0] if index + 1 < len(runs) else frames
+        for step, fade in enumerate(fades, 1):
+            if start - step >= gap_before:
+                shift[start - step] += fade * shift[start]
+            if end - 1 + step < gap_after:
+                shift[end - 1 + step] += fade * shift[end - 1]
     return shift
-
-
-def _smooth(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 def _merged(runs: list[tuple[int, int]], gap: int) -> list[tuple[int, int]]:

@@ -76,7 +76,6 @@ class MainWindow(QMainWindow):
         self.stall_meter = StallMeter(self)
         self.longest_stall: float | None = None
         self.generation = GenerationController(self.editor, holder, self)
-        self._holder = holder
         self.solve_cache = SolveCache()  # segments whose joints did not change are not solved again
         self._posing: WorkerThread | None = None  # posing off the GUI thread while the model runs
         self.motion: TimelineMotion = build_motion(timeline, self.solve_cache)
@@ -666,7 +665,7 @@ class MainWindow(QMainWindow):
         # them: torch's import (on the preload's or the first prediction's thread) holds the
         # interpreter lock in long stretches, which would hold the plots' pieces up
         self.plots.settled.connect(self._let_the_model_load)
-        self._holder.hold_loading()  # an early Generate waits too (GeneratorHolder.hold_loading)
+        self.generation.holder.hold_loading()  # an early Generate waits too (GeneratorHolder.hold_loading)
         self.plots.build()
 
     def _let_the_model_load(self) -> None:
@@ -683,7 +682,7 @@ class MainWindow(QMainWindow):
             pass  # the preload says why it cannot start
 
     def _preload_model(self) -> None:
-        self._holder.allow_loading()
+        self.generation.holder.allow_loading()
         if self.loaded_model is None and self.isVisible():
             self._show_model(f"{self.model_name} (loading…)")
             self.generation.preload_model()
@@ -716,7 +715,7 @@ class MainWindow(QMainWindow):
         self.plots.stop_building()
         if self._before_the_model is not None:
             self._before_the_model.stop()
-        self._holder.allow_loading()  # a load held for the window's imports must not wait on
+        self.generation.holder.allow_loading()  # a load held for the window's imports must not wait on
         self.generation.shutdown()
         self._finish_posing()
         self.music.shutdown()

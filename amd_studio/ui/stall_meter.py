@@ -8,13 +8,17 @@ from __future__ import annotations
 
 import time
 
+from collections.abc import Callable
+
 from PySide6.QtCore import QObject, Qt, QTimer
 
 
 class StallMeter(QObject):
-    def __init__(self, parent: QObject | None = None, interval_ms: int = 5):
+    def __init__(self, parent: QObject | None = None, interval_ms: int = 5,
+                 clock: Callable[[], float] = time.perf_counter):
         super().__init__(parent)
         self.interval = interval_ms / 1000.0
+        self.clock = clock  # time.time where the moments are compared across processes
         self._timer = QTimer(self)
         self._timer.setTimerType(Qt.TimerType.PreciseTimer)
         self._timer.setInterval(interval_ms)
@@ -23,14 +27,15 @@ class StallMeter(QObject):
         self.longest = 0.0  # seconds
         self.ticks = 0
         self.stalls: list[float] = []  # every gap beyond the interval, for percentiles
+        self.tick_times: list[float] = []  # when each of them ended, on `clock`
 
     @property
     def running(self) -> bool:
         return self._timer.isActive()
 
     def start(self) -> None:
-        self.longest, self.ticks, self.stalls = 0.0, 0, []
-        self._last = time.perf_counter()
+        self.longest, self.ticks, self.stalls, self.tick_times = 0.0, 0, [], []
+        self._last = self.clock()
         self._timer.start()
 
     def stop(self) -> float:
@@ -39,9 +44,10 @@ class StallMeter(QObject):
         return self.longest
 
     def _tick(self) -> None:
-        now = time.perf_counter()
+        now = self.clock()
         stall = now - self._last - self.interval
         self.longest = max(self.longest, stall)
         self.stalls.append(stall)
+        self.tick_times.append(now)
         self._last = now
         self.ticks += 1
