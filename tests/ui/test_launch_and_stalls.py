@@ -223,8 +223,6 @@ def test_a_new_song_never_waits_for_the_analysis_of_the_one_before(make_studio, 
 
 def test_a_generation_job_runs_at_a_lower_priority_than_the_interface(make_studio, qtbot, monkeypatch):
     """On a machine with few cores the model's thread must not take the interface's time slices."""
-    if not hasattr(os, "getpriority"):
-        pytest.skip("per-thread scheduling priority is a Linux facility")
     from amd_studio.ui import worker
 
     seen = []
