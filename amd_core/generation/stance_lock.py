@@ -7,8 +7,10 @@ match the root's new pace, and every foot the model calls planted slides with th
 Here each planted foot joint's floor position is held at one spot per stance (its position
 averaged over the stance, weighted by how surely it is planted) and written back into the
 joint's root-relative channels, so the network's next step sees feet that stay where they
-landed on the guided root and draws the legs reaching for them. Only the four foot joints'
-positions change; the pose solve and foot lock downstream reconcile the legs' bones.
+landed on the guided root and draws the legs reaching for them. The knees follow the held
+ankles (`bend_leg`: thigh and shin keep the lengths the network drew, the leg bends in the
+plane it was drawn in) and each foot keeps its drawn length from ankle to toe, so a held foot
+does not stretch the leg by up to the hold's distance.
 
 The generator also holds the feet of every finished segment (with its planted-feet setting,
 `plant_feet`; 0 leaves the model's own feet). Measured on tuning timelines: planted frames
@@ -26,6 +28,9 @@ from amd_core.generation.foot_guidance import contact_weights
 from amd_core.rotations import qrot
 from amd_core.skeleton import FOOT_JOINTS
 
+# (hip, knee, ankle) of each leg, SMPL-22.
+LEGS = ((1, 4, 7), (2, 5, 8))
+
 PLANTED = 0.5      # contact weight from which a frame belongs to a stance
 RAMP_FRAMES = 4    # frames of the swing either side over which a held foot eases back to its drawn path
 MAX_HOLD = 0.2     # metres a foot is moved at most: a stance drifting farther is a pivot or a shuffle
@@ -35,6 +40,8 @@ MAX_HOLD = 0.2     # metres a foot is moved at most: a stance drifting farther i
 # tuning paths: 48% of planted frames against 9%).
 SEAM_START = 0
 SEAM_FRAMES = 5
+SOFT_REACH = 0.05  # share of a leg's length over which a held ankle eases onto full extension
+SOFT_FROM = 0.03   # metres an ankle is moved from which that easing is full
 
 
 def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:
@@ -51,15 +58,60 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
     weights = contact_weights(out)  # (F, 4) in FOOT_JOINTS order
     ric = out[:, LAYOUT.ric].reshape(len(out), -1, 3)
     strength = np.broadcast_to(np.asarray(strength, dtype=np.float64), (len(out),))
+    held = joints.copy()
     for column, joint in enumerate(FOOT_JOINTS):
         floor = joints[:, joint, [0, 2]]
         shift = _held_offsets(floor, weights[:, column], max_hold)
-        world = joints[:, joint].copy()
-        world[:, [0, 2]] = floor + strength[:, None] * shift
-        offset = world - np.stack([root[:, 0], np.zeros(len(out)), root[:, 2]], -1)
-        ric[:, joint - 1] = qrot(quat, offset)  # back into the root's frame, as the features hold it
+        held[:, joint, [0, 2]] = floor + strength[:, None] * shift
+    for (hip, knee, ankle), toe in zip(LEGS, (FOOT_JOINTS[1], FOOT_JOINTS[3])):
+        held[:, knee], reached = bend_leg(joints[:, hip], joints[:, knee], joints[:, ankle], held[:, ankle])
+        held[:, toe] += reached - held[:, ankle]  # the toe stays with an ankle that fell short
+        held[:, ankle] = reached
+        # Ankle and toe are held at spots of their own: keep the foot as long as it was drawn.
+        foot = held[:, toe] - reached
+        drawn = np.linalg.norm(joints[:, toe] - joints[:, ankle], axis=-1, keepdims=True)
+        held[:, toe] = reached + foot * drawn / np.maximum(np.linalg.norm(foot, axis=-1, keepdims=True), 1e-9)
+    floor_root = np.stack([root[:, 0], np.zeros(len(out)), root[:, 2]], -1)
+    for joint in (*FOOT_JOINTS, *(knee for _, knee, _ in LEGS)):
+        ric[:, joint - 1] = qrot(quat, held[:, joint] - floor_root)  # back into the root's frame
     out[:, LAYOUT.ric] = ric.reshape(len(out), -1)
     return out
+
+
+def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(knee, ankle), each (F, 3), for ankles moved toward `target`: two-bone IK keeping each
+    frame's thigh and shin lengths and bending the knee toward where it was drawn. An ankle moved
+    toward the leg's full reach stops short of it on the line to its target (`_soft_reach`: the leg
+    straightens rather than stretches, and the knee does not snap straight); a leg drawn dead
+    straight keeps its knee and ankle."""
+    thigh = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
+    shin = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
+    reach = target - hip
+    distance = np.maximum(np.linalg.norm(reach, axis=-1, keepdims=True), 1e-9)
+    along = reach / distance
+    bend = (knee - hip) - ((knee - hip) * along).sum(-1, keepdims=True) * along
+    bend_length = np.linalg.norm(bend, axis=-1, keepdims=True)
+    bend = bend / np.maximum(bend_length, 1e-9)
+    # Eased in with how far the ankle is moved, so a leg drawn near straight and not held is kept.
+    moved = smoothstep(np.linalg.norm(target - ankle, axis=-1, keepdims=True) / SOFT_FROM)
+    hard = np.minimum(distance, thigh + shin)
+    span = (1 - moved) * hard + moved * _soft_reach(distance, thigh + shin)
+    span = np.maximum(span, np.abs(thigh - shin) + 1e-6)
+    foot_of_knee = (thigh ** 2 - shin ** 2 + span ** 2) / (2 * span)
+    height = np.sqrt(np.clip(thigh ** 2 - foot_of_knee ** 2, 0.0, None))
+    bendable = bend_length > 1e-6
+    new_knee = np.where(bendable, hip + foot_of_knee * along + height * bend, knee)
+    new_ankle = np.where(bendable, hip + span * along, ankle)
+    return new_knee, new_ankle
+
+
+def _soft_reach(distance: np.ndarray, chain: np.ndarray) -> np.ndarray:
+    """Hip-to-ankle distances eased onto the leg's length in its last SOFT_REACH share: near full
+    extension a plain solve swings the knee a long way for a little reach (a visible snap)."""
+    soft = SOFT_REACH * chain
+    start = chain - soft
+    eased = start + soft * (1.0 - np.exp(-(distance - start) / np.maximum(soft, 1e-9)))
+    return np.where(distance > start, eased, distance)
 
 
 def lock_segment_feet(rows: np.ndarray, strength: float = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:

@@ -16,8 +16,9 @@ from amd_core.skeleton import TARGET_BONE_LENGTHS, bone_lengths
 
 @pytest.fixture(scope="module")
 def timeline():
-    # The model's own joints (no planted-feet hold, which moves feet up to 20 cm off the legs the
-    # network drew: the solve's 99th-percentile error 22 -> 65 mm), as the model stretches them.
+    # The model's own joints, as the model stretches them (no planted-feet hold, which moves feet
+    # up to 20 cm off the legs the network drew and re-bends the knees to reach them: the solve's
+    # 99th-percentile error 22 -> 31 mm; 65 mm before the knees followed).
     return generated_timeline(plant_feet=0.0)
 
 

@@ -12,7 +12,7 @@ from amd_core.generation import root_guidance
 from amd_core.generation.foot_guidance import contact_weights
 from amd_core.generation.generator import Generator
 from amd_core.generation.requests import SegmentRequest, SegmentResult
-from amd_core.generation.stance_lock import RAMP_FRAMES, lock_stance_feet
+from amd_core.generation.stance_lock import LEGS, RAMP_FRAMES, lock_stance_feet
 from amd_core.generation.stitching import stitch
 from amd_core.motion_format import FPS
 from amd_core.skeleton import FOOT_JOINTS
@@ -44,21 +44,46 @@ def test_a_hurried_walks_planted_feet_stop_sliding(reference_clip, hurried_walk)
     assert sliding_share(locked) < 0.5 * sliding_share(hurried_walk)
 
 
-def test_only_the_planted_feet_move(hurried_walk):
+def test_only_the_planted_feet_and_their_knees_move(hurried_walk):
     locked = lock_stance_feet(hurried_walk)
     changed = np.abs(locked - hurried_walk) > 1e-9
-    ric_columns = {LAYOUT.ric.start + 3 * (joint - 1) + axis for joint in FOOT_JOINTS for axis in range(3)}
+    knees = [knee for _, knee, _ in LEGS]
+    ric_columns = {LAYOUT.ric.start + 3 * (joint - 1) + axis for joint in (*FOOT_JOINTS, *knees) for axis in range(3)}
     assert set(np.flatnonzero(changed.any(axis=0))) <= ric_columns
     # The root, the heading and the contact labels are the model's own.
     np.testing.assert_array_equal(locked[:, :4], hurried_walk[:, :4])
-    # A foot in the air, farther from a stance than the easing reaches, stays where it was drawn.
+    # A foot in the air (heel and toe), farther from a stance than the easing reaches, stays where
+    # it was drawn; a toe whose heel is held goes with the heel.
     weights = contact_weights(hurried_walk)
     reach = 2 * RAMP_FRAMES + 1
-    for column, joint in enumerate(FOOT_JOINTS):
-        lifted = np.convolve(weights[:, column] < 0.5, np.ones(reach), mode="same") == reach
+    for columns in ((0, 1), (2, 3)):
+        lifted = np.ones(len(hurried_walk), dtype=bool)
+        for column in columns:
+            lifted &= np.convolve(weights[:, column] < 0.5, np.ones(reach), mode="same") == reach
         assert lifted.any()
-        channels = slice(LAYOUT.ric.start + 3 * (joint - 1), LAYOUT.ric.start + 3 * joint)
-        np.testing.assert_allclose(locked[lifted, channels], hurried_walk[lifted, channels], atol=1e-9)
+        for column in columns:
+            joint = FOOT_JOINTS[column]
+            channels = slice(LAYOUT.ric.start + 3 * (joint - 1), LAYOUT.ric.start + 3 * joint)
+            np.testing.assert_allclose(locked[lifted, channels], hurried_walk[lifted, channels], atol=1e-9)
+
+
+def test_held_feet_keep_the_legs_bone_lengths(hurried_walk):
+    # Moving an ankle without its knee would stretch the shin by as far as the foot is held.
+    before, after = features_to_joints(hurried_walk), features_to_joints(lock_stance_feet(hurried_walk))
+    for hip, knee, ankle in LEGS:
+        moved = np.linalg.norm(after[:, ankle] - before[:, ankle], axis=-1)
+        assert moved.max() > 0.05
+        for upper, lower in ((hip, knee), (knee, ankle)):
+            drawn = np.linalg.norm(before[:, lower] - before[:, upper], axis=-1)
+            held = np.linalg.norm(after[:, lower] - after[:, upper], axis=-1)
+            np.testing.assert_allclose(held, drawn, atol=1e-4)
+        # The knee bends the way it was drawn (or straightens at full reach), never backwards.
+        line = after[:, ankle] - after[:, hip]
+        line /= np.linalg.norm(line, axis=-1, keepdims=True)
+        def bend(joints):
+            offset = joints[:, knee] - joints[:, hip]
+            return offset - (offset * line).sum(-1, keepdims=True) * line
+        assert ((bend(before) * bend(after)).sum(-1) > -1e-9).all()
 
 
 def test_strength_zero_leaves_the_motion_alone(hurried_walk):
