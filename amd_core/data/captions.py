@@ -29,46 +29,65 @@ import numpy as np
 
 from amd_core.errors import InvalidInputError
 
-SUBJECTS = ("a person", "someone", "the person", "a figure", "somebody")
-SUBJECT_NOUNS = ("person", "figure", "character")
+SUBJECTS = ("a person", "someone", "the person", "a figure", "somebody", "a man", "a woman", "the man", "the woman")
+SUBJECT_NOUNS = ("person", "figure", "character", "man", "woman")
 
 # Third-person verb phrases, one tuple per content label (labels without their "dataset-N_" prefix).
 CONTENT_PHRASES: dict[str, tuple[str, ...]] = {
     "walk": (
         "walks forward", "strolls ahead", "walks straight ahead", "takes a walk forward",
         "steps forward at a walking pace", "walks in a straight line", "paces forward",
+        "walks at a normal pace", "takes several steps forward", "walks ahead steadily", "moves forward at a walk",
+        "walks on ahead", "heads forward at a walking pace",
     ),
     "run": (
         "runs forward", "jogs ahead", "runs straight ahead", "breaks into a run",
         "runs forward at a steady pace", "jogs forward in a straight line",
+        "runs ahead quickly", "runs at a fast pace", "races ahead on foot", "runs forward with long strides",
+        "jogs along at a brisk pace", "sprints in a straight line",
     ),
     "dash": (
         "dashes forward", "sprints ahead", "bursts into a sprint", "rushes forward at full speed",
         "races forward", "makes a quick dash forward",
+        "dashes ahead at full speed", "sprints forward quickly", "makes a fast run forward",
     ),
     "walk-back": (
         "walks backward", "steps backward", "takes steps backwards", "backs away step by step",
         "retreats by walking backward", "moves backward on foot",
+        "walks backwards", "moves backwards a few steps", "steps back several paces",
+        "walks back while facing forward", "takes a few steps back", "retreats step by step",
     ),
     "walk-left": (
         "walks to the left", "walks forward bearing left", "heads off to the left",
         "walks diagonally to the left", "strolls toward the left", "steps forward and to the left",
+        "walks forward and to the left", "walks ahead toward the left side", "walks off diagonally leftward",
+        "walks forward at an angle to the left", "walks toward the front left", "makes its way forward to the left",
     ),
     "walk-right": (
         "walks to the right", "walks forward bearing right", "heads off to the right",
         "walks diagonally to the right", "strolls toward the right", "steps forward and to the right",
+        "walks forward and to the right", "walks ahead toward the right side", "walks off diagonally rightward",
+        "walks forward at an angle to the right", "walks toward the front right", "makes its way forward to the right",
     ),
     "walk-turn-left": (
         "walks and turns left", "walks forward then turns to the left", "makes a left turn while walking",
         "walks in a curve to the left", "turns left while walking", "walks ahead and veers around to the left",
+        "walks and turns to the left", "turns to the left in the middle of a walk", "walks then turns ninety degrees to the left",
+        "walks forward and pivots left", "turns a corner to the left", "walks and changes direction to the left",
+        "takes a left turn",
     ),
     "walk-turn-right": (
         "walks and turns right", "walks forward then turns to the right", "makes a right turn while walking",
         "walks in a curve to the right", "turns right while walking", "walks ahead and veers around to the right",
+        "walks and turns to the right", "turns to the right in the middle of a walk", "walks then turns ninety degrees to the right",
+        "walks forward and pivots right", "turns a corner to the right", "walks and changes direction to the right",
+        "takes a right turn",
     ),
     "bow": (
         "bows", "takes a bow", "bends forward at the waist in a bow", "gives a polite bow",
         "bows and straightens up again", "bows the head and upper body",
+        "bows politely", "bends over in a bow", "bows from the waist", "gives a respectful bow",
+        "bows forward and rises again", "makes a deep bow",
     ),
     "bye": (
         "waves goodbye with the right hand", "waves the right hand to say goodbye", "says bye with a wave of the right hand",
@@ -114,26 +133,38 @@ CONTENT_PHRASES: dict[str, tuple[str, ...]] = {
     "wave-both-hands": (
         "waves both hands", "waves with both arms", "raises both hands and waves", "waves both hands in the air",
         "greets someone by waving both hands", "waves hello with both hands",
+        "swings both raised hands from side to side", "waves both arms in the air", "waves both hands in greeting",
+        "gives a wave with both hands", "waves hi with both hands", "holds both hands up and waves them",
     ),
     "wave-left-hand": (
         "waves the left hand", "waves with the left hand", "raises the left hand and waves",
         "waves hello with the left hand", "greets someone with a wave of the left hand", "waves the left arm",
+        "shakes the raised left hand from side to side", "waves with the left arm raised", "waves the left hand in greeting",
+        "gives a wave with the left hand", "waves hi with the left hand", "holds the left hand up and waves it",
     ),
     "wave-right-hand": (
         "waves the right hand", "waves with the right hand", "raises the right hand and waves",
         "waves hello with the right hand", "greets someone with a wave of the right hand", "waves the right arm",
+        "shakes the raised right hand from side to side", "waves with the right arm raised", "waves the right hand in greeting",
+        "gives a wave with the right hand", "waves hi with the right hand", "holds the right hand up and waves it",
     ),
     "raise-up-both-hands": (
         "raises both hands", "lifts both arms up", "puts both hands up", "raises both arms over the head",
         "lifts both hands high", "throws both hands up in the air",
+        "raises both arms high", "lifts both hands over the head", "holds both arms up",
+        "puts both arms up in the air", "raises both hands up high", "stretches both arms upward",
     ),
     "raise-up-left-hand": (
         "raises the left hand", "lifts the left arm up", "puts the left hand up", "raises the left arm over the head",
         "lifts the left hand high", "puts up the left hand",
+        "holds the left arm up", "lifts the left hand over the head", "raises the left arm high",
+        "holds the left hand straight up", "puts the left arm up in the air", "raises the left hand up high",
     ),
     "raise-up-right-hand": (
         "raises the right hand", "lifts the right arm up", "puts the right hand up", "raises the right arm over the head",
         "lifts the right hand high", "puts up the right hand",
+        "holds the right arm up", "lifts the right hand over the head", "raises the right arm high",
+        "holds the right hand straight up", "puts the right arm up in the air", "raises the right hand up high",
     ),
     # DeepMimic's clips (checked on the data: the kick is with the right leg, the punch with the right fist).
     "deepmimic-walk": (
@@ -217,7 +248,7 @@ STYLE_PHRASES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "musical": _MUSICAL, "giant": _GIANT, "chimpira": _CHIMPIRA,
 }
 
-CAPTIONS_PER_CLIP = 4
+CAPTIONS_PER_CLIP = 6
 
 
 def _article(word: str) -> str:

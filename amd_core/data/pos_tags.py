@@ -40,13 +40,13 @@ COORDINATORS = frozenset({"and", "or", "but", "then"})
 SUBORDINATORS = frozenset({"if", "because", "though", "although", "whether", "while"})
 AUXILIARIES = frozenset({"is", "are", "was", "were", "be", "been", "being", "does", "do", "did", "has", "have", "had", "can", "could", "will", "would"})
 PARTICLES = frozenset({"not", "s"})
-NUMERALS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "twice"})
+NUMERALS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "ninety", "twice"})
 
 VERBS = frozenset(
     {"walk", "stroll", "stride", "step", "march", "wander", "pace", "amble", "trudge", "strut",
      "saunter", "shuffle", "plod", "stomp", "stamp", "tiptoe", "skip", "hop", "bounce", "run", "jog",
      "sprint", "dash", "race", "rush", "hurry", "bolt", "move", "go", "head", "travel", "turn",
-     "veer", "curve", "back", "retreat", "reverse", "bow", "bend", "lean", "nod", "greet",
+     "veer", "curve", "change", "back", "retreat", "reverse", "bow", "bend", "lean", "nod", "greet",
      "wave", "say", "bid", "gesture", "signal", "point", "show", "guide", "direct", "lead",
      "invite", "indicate", "usher", "respond", "answer", "reply", "acknowledge", "raise",
      "lift", "put", "hold", "reach", "stretch", "call", "shout", "yell", "beckon", "summon",
@@ -64,7 +64,7 @@ VERBS = frozenset(
      "crouch"}
 )
 NOUNS = frozenset(
-    {"person", "man", "woman", "figure", "character", "dancer", "actor", "performer", "fighter",
+    {"person", "man", "woman", "figure", "character", "middle", "dancer", "actor", "performer", "fighter",
      "body", "hand", "hands", "arm", "arms", "leg", "legs", "foot", "feet", "head", "waist",
      "knee", "knees", "shoulder", "shoulders", "chest", "back", "hip", "hips", "step", "steps",
      "stride", "strides", "pace", "walk", "run", "jog", "sprint", "dash", "bow", "wave",
@@ -117,7 +117,7 @@ ADJECTIVES = frozenset(
 )
 ADVERBS = frozenset(
     {"forward", "forwards", "backward", "backwards", "back", "ahead", "away", "around", "again",
-     "sideways", "together", "then", "now", "very", "quite", "rather", "too", "so", "just",
+     "sideways", "together", "leftward", "rightward", "steadily", "then", "now", "very", "quite", "rather", "too", "so", "just",
      "still", "slightly", "briefly", "repeatedly", "twice", "once", "high", "low", "overhead",
      "upward", "upwards", "downward", "downwards", "aside", "along", "about", "off", "out",
      "up", "down", "here", "there", "straight", "far", "fast", "hard", "well", "much",

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from amd_core.data.captions import (
+    CAPTIONS_PER_CLIP,
     CONTENT_PHRASES,
     STYLE_PHRASES,
     candidate_captions,
@@ -65,7 +66,7 @@ def test_clip_captions_are_distinct_reproducible_and_mix_templates():
     again = captions_for_clip("walk", "happy", clip_seed(0, "dataset-2_walk_happy_001"))
     other_clip = captions_for_clip("walk", "happy", clip_seed(0, "dataset-2_walk_happy_002"))
     assert first == again and first != other_clip
-    assert len(set(first)) == 4
+    assert len(set(first)) == CAPTIONS_PER_CLIP
     assert any(c.split()[1] in STYLE_PHRASES["happy"][1] for c in first)  # "a cheerful person ..."
     pool = {c for seed in range(30) for c in captions_for_clip("walk", "happy", clip_seed(seed, "x"))}
     assert len(pool) > 60  # many phrasings reach the text encoder, not a label string
