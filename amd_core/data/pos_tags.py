@@ -117,7 +117,7 @@ ADJECTIVES = frozenset(
 )
 ADVERBS = frozenset(
     {"forward", "forwards", "backward", "backwards", "back", "ahead", "away", "around", "again",
-     "sideways", "together", "leftward", "rightward", "steadily", "then", "now", "very", "quite", "rather", "too", "so", "just",
+     "sideways", "together", "steadily", "fro", "then", "now", "very", "quite", "rather", "too", "so", "just",
      "still", "slightly", "briefly", "repeatedly", "twice", "once", "high", "low", "overhead",
      "upward", "upwards", "downward", "downwards", "aside", "along", "about", "off", "out",
      "up", "down", "here", "there", "straight", "far", "fast", "hard", "well", "much",
