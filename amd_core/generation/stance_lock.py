@@ -21,11 +21,12 @@ captured motion's (up to 102 m/s^2): a held foot stops on landing as a real one 
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from amd_core.easing import smoothstep
 from amd_core.features import LAYOUT, features_to_joints, root_trajectory
 from amd_core.generation.foot_guidance import contact_weights
-from amd_core.rotations import qrot
+from amd_core.rotations import qinv, qrot
 from amd_core.skeleton import FOOT_JOINTS
 
 # (hip, knee, ankle) of each leg, SMPL-22.
@@ -41,7 +42,9 @@ MAX_HOLD = 0.2     # metres a foot is moved at most: a stance drifting farther i
 SEAM_START = 0
 SEAM_FRAMES = 5
 SOFT_REACH = 0.05  # share of a leg's length over which a held ankle eases onto full extension
-SOFT_FROM = 0.03   # metres an ankle is moved from which that easing is full
+SOFT_FROM = 0.03   # metres an ankle is moved from which that easing (and the solved knee) is full
+POLE_FORWARD = 0.05  # metres the knee's bend direction leans toward the body's facing
+KNEE_SMOOTHING = 1.5  # frames (Gaussian sigma) over which the knees' bend directions are smoothed
 
 
 def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_hold: float = MAX_HOLD) -> np.ndarray:
@@ -63,14 +66,27 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
         floor = joints[:, joint, [0, 2]]
         shift = _held_offsets(floor, weights[:, column], max_hold)
         held[:, joint, [0, 2]] = floor + strength[:, None] * shift
+    forward = qrot(qinv(quat), np.broadcast_to([0.0, 0.0, 1.0], (len(out), 3)))
     for (hip, knee, ankle), toe in zip(LEGS, (FOOT_JOINTS[1], FOOT_JOINTS[3])):
-        held[:, knee], reached = bend_leg(joints[:, hip], joints[:, knee], joints[:, ankle], held[:, ankle])
+        drawn = (joints[:, hip], joints[:, knee], joints[:, ankle], held[:, ankle])
+        # The knee bends the way it was drawn, off the drawn hip-ankle line, leaning toward the
+        # body's facing: a near-straight drawn leg's own offset is millimetres whose direction
+        # swings from frame to frame. That first solve's knee path, smoothed over time, is then
+        # the direction of the final one, which keeps the lengths exactly.
+        line = joints[:, ankle] - joints[:, hip]
+        line /= np.maximum(np.linalg.norm(line, axis=-1, keepdims=True), 1e-9)
+        offset = joints[:, knee] - joints[:, hip]
+        first, _ = bend_leg(*drawn, offset - (offset * line).sum(-1, keepdims=True) * line + POLE_FORWARD * forward)
+        moved = smoothstep(np.linalg.norm(held[:, ankle] - joints[:, ankle], axis=-1, keepdims=True) / SOFT_FROM)
+        correction = moved * (first - joints[:, knee])  # none where the foot is not moved
+        steady = gaussian_filter1d(correction, KNEE_SMOOTHING, axis=0, mode="nearest") + offset
+        held[:, knee], reached = bend_leg(*drawn, steady)
         held[:, toe] += reached - held[:, ankle]  # the toe stays with an ankle that fell short
         held[:, ankle] = reached
         # Ankle and toe are held at spots of their own: keep the foot as long as it was drawn.
         foot = held[:, toe] - reached
-        drawn = np.linalg.norm(joints[:, toe] - joints[:, ankle], axis=-1, keepdims=True)
-        held[:, toe] = reached + foot * drawn / np.maximum(np.linalg.norm(foot, axis=-1, keepdims=True), 1e-9)
+        foot_length = np.linalg.norm(joints[:, toe] - joints[:, ankle], axis=-1, keepdims=True)
+        held[:, toe] = reached + foot * foot_length / np.maximum(np.linalg.norm(foot, axis=-1, keepdims=True), 1e-9)
     floor_root = np.stack([root[:, 0], np.zeros(len(out)), root[:, 2]], -1)
     for joint in (*FOOT_JOINTS, *(knee for _, knee, _ in LEGS)):
         ric[:, joint - 1] = qrot(quat, held[:, joint] - floor_root)  # back into the root's frame
@@ -78,21 +94,22 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
     return out
 
 
-def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.ndarray,
+             pole: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(knee, ankle), each (F, 3), for ankles moved toward `target`: two-bone IK keeping each
-    frame's thigh and shin lengths and bending the knee toward where it was drawn. An ankle moved
-    toward the leg's full reach stops short of it on the line to its target (`_soft_reach`: the leg
-    straightens rather than stretches, and the knee does not snap straight); a leg drawn dead
-    straight keeps its knee and ankle."""
+    frame's drawn thigh and shin lengths, the knee bent toward `pole` (a direction from the hip).
+    An ankle moved toward the leg's full reach stops short of it on the line to its target
+    (`_soft_reach`: the leg straightens rather than stretches, and the knee does not snap
+    straight), eased in over the ankle's first SOFT_FROM of movement: an ankle left where it was
+    drawn, with the drawn knee's direction as the pole, gets its drawn knee back exactly."""
     thigh = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
     shin = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
     reach = target - hip
     distance = np.maximum(np.linalg.norm(reach, axis=-1, keepdims=True), 1e-9)
     along = reach / distance
-    bend = (knee - hip) - ((knee - hip) * along).sum(-1, keepdims=True) * along
+    bend = pole - (pole * along).sum(-1, keepdims=True) * along
     bend_length = np.linalg.norm(bend, axis=-1, keepdims=True)
     bend = bend / np.maximum(bend_length, 1e-9)
-    # Eased in with how far the ankle is moved, so a leg drawn near straight and not held is kept.
     moved = smoothstep(np.linalg.norm(target - ankle, axis=-1, keepdims=True) / SOFT_FROM)
     hard = np.minimum(distance, thigh + shin)
     span = (1 - moved) * hard + moved * _soft_reach(distance, thigh + shin)

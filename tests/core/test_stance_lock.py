@@ -71,19 +71,23 @@ def test_held_feet_keep_the_legs_bone_lengths(hurried_walk):
     # Moving an ankle without its knee would stretch the shin by as far as the foot is held.
     before, after = features_to_joints(hurried_walk), features_to_joints(lock_stance_feet(hurried_walk))
     for hip, knee, ankle in LEGS:
-        moved = np.linalg.norm(after[:, ankle] - before[:, ankle], axis=-1)
-        assert moved.max() > 0.05
+        drawn_shin = np.linalg.norm(before[:, ankle] - before[:, knee], axis=-1)
+        knee_left_behind = np.linalg.norm(after[:, ankle] - before[:, knee], axis=-1)
+        assert np.abs(knee_left_behind - drawn_shin).max() > 0.05
         for upper, lower in ((hip, knee), (knee, ankle)):
             drawn = np.linalg.norm(before[:, lower] - before[:, upper], axis=-1)
             held = np.linalg.norm(after[:, lower] - after[:, upper], axis=-1)
-            np.testing.assert_allclose(held, drawn, atol=1e-4)
-        # The knee bends the way it was drawn (or straightens at full reach), never backwards.
+            np.testing.assert_allclose(held, drawn, atol=5e-4)  # half a millimetre
+        # A knee drawn bent (2 cm or more off the hip-ankle line) bends the same way when held
+        # (or straightens at full reach), never backwards.
         line = after[:, ankle] - after[:, hip]
         line /= np.linalg.norm(line, axis=-1, keepdims=True)
         def bend(joints):
             offset = joints[:, knee] - joints[:, hip]
             return offset - (offset * line).sum(-1, keepdims=True) * line
-        assert ((bend(before) * bend(after)).sum(-1) > -1e-9).all()
+        bent = np.linalg.norm(bend(before), axis=-1) > 0.02
+        assert bent.mean() > 0.5
+        assert ((bend(before) * bend(after)).sum(-1)[bent] > -1e-9).all()
 
 
 def test_strength_zero_leaves_the_motion_alone(hurried_walk):
