@@ -13,6 +13,7 @@ import pytest
 from amd_core.cli import main
 from amd_core.data.bandai import BANDAI_TO_SMPL, find_clips
 from amd_core.data.build import build_dataset
+from amd_core.data.captions import CAPTIONS_PER_CLIP
 from amd_core.data.captions import STYLE_PHRASES
 from amd_core.data.folder import HumanML3DFolder
 from amd_core.data.pairs import read_pairs
@@ -132,7 +133,7 @@ def test_captions_are_humanml3d_lines(built):
     for name in _names(out, "all"):
         lines = (out / "texts" / f"{name}.txt").read_text().splitlines()
         lines_total += len(lines)
-        assert len(lines) == 4 and len(set(lines)) == 4
+        assert len(lines) == CAPTIONS_PER_CLIP and len(set(lines)) == CAPTIONS_PER_CLIP
         for line in lines:
             caption, tokens, start, end = line.split("#")
             assert (start, end) == ("0.0", "0.0")
@@ -257,7 +258,7 @@ def test_command_line_builds_and_refuses_to_overwrite(bandai, tmp_path, capsys):
             "--workers", "1", "--no-progress", "--include", "dataset-1_bow_normal_001", "--include", "dataset-1_bye_normal_001"]
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert "clips        2" in printed and "and 2 mirrored" in printed and "captions     16" in printed
+    assert "clips        2" in printed and "and 2 mirrored" in printed and f"captions     {4 * CAPTIONS_PER_CLIP}" in printed
     assert "bow 1, bye 1" in printed
     assert main(args) == 2
     assert "--overwrite" in capsys.readouterr().err

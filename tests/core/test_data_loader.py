@@ -148,9 +148,10 @@ def test_a_folder_that_is_not_humanml3d_says_what_is_missing(copy, shared_data):
 
 def test_broken_files_are_named_with_the_problem(copy):
     name = "dataset-2_walk_normal_002"
+    broken_line = len((copy / "texts" / f"{name}.txt").read_text().splitlines()) + 1
     with open(copy / "texts" / f"{name}.txt", "a") as text:
         text.write("a person walks#a/DET person/NOUN walk/VERB\n")
-    with pytest.raises(FileFormatError, match=rf"{name}.txt, line 5: expected 'caption#tokens#start#end'"):
+    with pytest.raises(FileFormatError, match=rf"{name}.txt, line {broken_line}: expected 'caption#tokens#start#end'"):
         SegmentDataset(copy, "train")
     (copy / "texts" / f"{name}.txt").write_text("a person walks#a/DET#soon#later\n")
     with pytest.raises(FileFormatError, match="line 1: start and end must be seconds"):

@@ -89,7 +89,9 @@ def test_batched_generation_keeps_each_caption_its_length(checkpoint):
 
 def test_real_motion_beats_an_untrained_model_on_every_metric(single, clips):
     truth, model = single
-    assert truth.metrics["r_precision_top3"].mean > 0.7
+    # Above 0.70 with the builder's v2 phrasings, which the bundled evaluator was trained on;
+    # 0.695 with v3's, half of whose phrasings it has not read.
+    assert truth.metrics["r_precision_top3"].mean > 0.65
     assert model.metrics["r_precision_top3"].mean < truth.metrics["r_precision_top3"].mean - 0.3
     # Real motion of one half against the other half's: a floor above zero (two disjoint sets
     # of real motion differ), and noise far above it.
