@@ -39,6 +39,7 @@ KINEMATIC_CHAINS: tuple[tuple[int, ...], ...] = (
 FOOT_JOINTS: tuple[int, ...] = (7, 10, 8, 11)  # l_ankle, l_foot, r_ankle, r_foot: contact order
 LEFT_FOOT_JOINTS: tuple[int, int] = (7, 10)
 RIGHT_FOOT_JOINTS: tuple[int, int] = (8, 11)
+LEGS: tuple[tuple[int, int, int, int], ...] = ((1, 4, 7, 10), (2, 5, 8, 11))  # hip, knee, ankle, foot: left, right
 # r_hip, l_hip, r_shoulder, l_shoulder: the facing direction comes from these.
 FACE_JOINTS: tuple[int, int, int, int] = (2, 1, 17, 16)
 

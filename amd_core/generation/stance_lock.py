@@ -27,10 +27,8 @@ from amd_core.easing import smoothstep
 from amd_core.features import LAYOUT, features_to_joints, root_trajectory
 from amd_core.generation.foot_guidance import contact_weights
 from amd_core.rotations import qinv, qrot
-from amd_core.skeleton import FOOT_JOINTS
-
-# (hip, knee, ankle) of each leg, SMPL-22.
-LEGS = ((1, 4, 7), (2, 5, 8))
+from amd_core.skeleton import FOOT_JOINTS, LEGS
+from amd_core.two_bone import knee_position
 
 PLANTED = 0.5      # contact weight from which a frame belongs to a stance
 RAMP_FRAMES = 4    # frames of the swing either side over which a held foot eases back to its drawn path
@@ -67,8 +65,10 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
         shift = _held_offsets(floor, weights[:, column], max_hold)
         held[:, joint, [0, 2]] = floor + strength[:, None] * shift
     forward = qrot(qinv(quat), np.broadcast_to([0.0, 0.0, 1.0], (len(out), 3)))
-    for (hip, knee, ankle), toe in zip(LEGS, (FOOT_JOINTS[1], FOOT_JOINTS[3])):
-        drawn = (joints[:, hip], joints[:, knee], joints[:, ankle], held[:, ankle])
+    for hip, knee, ankle, toe in LEGS:
+        # The solve takes over from the drawn knee over the ankle's first SOFT_FROM of movement.
+        moved = smoothstep(np.linalg.norm(held[:, ankle] - joints[:, ankle], axis=-1, keepdims=True) / SOFT_FROM)
+        drawn = (joints[:, hip], joints[:, knee], joints[:, ankle], held[:, ankle], moved)
         # The knee bends the way it was drawn, off the drawn hip-ankle line, leaning toward the
         # body's facing: a near-straight drawn leg's own offset is millimetres whose direction
         # swings from frame to frame. That first solve's knee path, smoothed over time, is then
@@ -77,7 +77,6 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
         line /= np.maximum(np.linalg.norm(line, axis=-1, keepdims=True), 1e-9)
         offset = joints[:, knee] - joints[:, hip]
         first, _ = bend_leg(*drawn, offset - (offset * line).sum(-1, keepdims=True) * line + POLE_FORWARD * forward)
-        moved = smoothstep(np.linalg.norm(held[:, ankle] - joints[:, ankle], axis=-1, keepdims=True) / SOFT_FROM)
         correction = moved * (first - joints[:, knee])  # none where the foot is not moved
         steady = gaussian_filter1d(correction, KNEE_SMOOTHING, axis=0, mode="nearest") + offset
         held[:, knee], reached = bend_leg(*drawn, steady)
@@ -88,19 +87,19 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
         foot_length = np.linalg.norm(joints[:, toe] - joints[:, ankle], axis=-1, keepdims=True)
         held[:, toe] = reached + foot * foot_length / np.maximum(np.linalg.norm(foot, axis=-1, keepdims=True), 1e-9)
     floor_root = np.stack([root[:, 0], np.zeros(len(out)), root[:, 2]], -1)
-    for joint in (*FOOT_JOINTS, *(knee for _, knee, _ in LEGS)):
+    for joint in (*FOOT_JOINTS, *(knee for _, knee, _, _ in LEGS)):
         ric[:, joint - 1] = qrot(quat, held[:, joint] - floor_root)  # back into the root's frame
     out[:, LAYOUT.ric] = ric.reshape(len(out), -1)
     return out
 
 
-def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.ndarray,
+def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.ndarray, moved: np.ndarray,
              pole: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(knee, ankle), each (F, 3), for ankles moved toward `target`: two-bone IK keeping each
     frame's drawn thigh and shin lengths, the knee bent toward `pole` (a direction from the hip).
     An ankle moved toward the leg's full reach stops short of it on the line to its target
     (`_soft_reach`: the leg straightens rather than stretches, and the knee does not snap
-    straight), eased in over the ankle's first SOFT_FROM of movement: an ankle left where it was
+    straight) by the share `moved` (F, 1) of the ankle's movement: an ankle left where it was
     drawn, with the drawn knee's direction as the pole, gets its drawn knee back exactly."""
     thigh = np.linalg.norm(knee - hip, axis=-1, keepdims=True)
     shin = np.linalg.norm(ankle - knee, axis=-1, keepdims=True)
@@ -110,14 +109,11 @@ def bend_leg(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, target: np.nd
     bend = pole - (pole * along).sum(-1, keepdims=True) * along
     bend_length = np.linalg.norm(bend, axis=-1, keepdims=True)
     bend = bend / np.maximum(bend_length, 1e-9)
-    moved = smoothstep(np.linalg.norm(target - ankle, axis=-1, keepdims=True) / SOFT_FROM)
     hard = np.minimum(distance, thigh + shin)
     span = (1 - moved) * hard + moved * _soft_reach(distance, thigh + shin)
     span = np.maximum(span, np.abs(thigh - shin) + 1e-6)
-    foot_of_knee = (thigh ** 2 - shin ** 2 + span ** 2) / (2 * span)
-    height = np.sqrt(np.clip(thigh ** 2 - foot_of_knee ** 2, 0.0, None))
     bendable = bend_length > 1e-6
-    new_knee = np.where(bendable, hip + foot_of_knee * along + height * bend, knee)
+    new_knee = np.where(bendable, knee_position(hip, along, span, thigh, shin, bend), knee)
     new_ankle = np.where(bendable, hip + span * along, ankle)
     return new_knee, new_ankle
 

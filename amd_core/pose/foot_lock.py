@@ -30,6 +30,7 @@ from amd_core.pose.rigid_motion import RigidMotion
 from amd_core.pose.solve import forward_pose
 from amd_core.rotations import qinv, qmul, qrot
 from amd_core.skeleton import FOOT_JOINTS, PARENTS
+from amd_core.two_bone import knee_position
 
 # hip, knee, ankle, toe of each leg, and the contact columns of its ankle and toe (FOOT_JOINTS order)
 LEGS = ((1, 4, 7, 10, 0, 1), (2, 5, 8, 11, 2, 3))
@@ -292,8 +293,7 @@ def _two_bone_ik(world, positions, offsets, leg, ankle_target, toe_target) -> No
     fallback = fallback - np.sum(fallback * axis, -1, keepdims=True) * axis
     bend = np.where(np.linalg.norm(bend, axis=-1, keepdims=True) > 1e-6, bend, fallback)
     bend = bend / np.maximum(np.linalg.norm(bend, axis=-1, keepdims=True), 1e-12)
-    cosine = np.clip((thigh**2 + distance**2 - shin**2) / (2 * thigh * distance), -1.0, 1.0)
-    new_knee = h + thigh * (cosine * axis + np.sqrt(1.0 - cosine**2) * bend)
+    new_knee = knee_position(h, axis, distance, thigh, shin, bend)
     new_ankle = h + distance * axis
 
     turn_hip = _rotation_between(k - h, new_knee - h)

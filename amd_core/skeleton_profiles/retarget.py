@@ -27,11 +27,11 @@ import numpy as np
 from amd_core.errors import InvalidInputError
 from amd_core.pose import RigidMotion
 from amd_core.rotations import qbetween, qfix, qinv, qmul, qrot
-from amd_core.skeleton import JOINT_NAMES
+from amd_core.skeleton import JOINT_NAMES, LEGS
 from amd_core.skeleton_profiles.profiles import SkeletonProfile, get_profile
 
 _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
-_LEGS = ((1, 4, 7), (2, 5, 8))  # SMPL hip, knee, ankle of each side
+_LEGS = tuple(leg[:3] for leg in LEGS)  # SMPL hip, knee, ankle of each side
 
 
 def world_rotations(parents, local_rotations: np.ndarray) -> np.ndarray:

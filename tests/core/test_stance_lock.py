@@ -12,10 +12,10 @@ from amd_core.generation import root_guidance
 from amd_core.generation.foot_guidance import contact_weights
 from amd_core.generation.generator import Generator
 from amd_core.generation.requests import SegmentRequest, SegmentResult
-from amd_core.generation.stance_lock import LEGS, RAMP_FRAMES, lock_stance_feet
+from amd_core.generation.stance_lock import RAMP_FRAMES, lock_stance_feet
 from amd_core.generation.stitching import stitch
 from amd_core.motion_format import FPS
-from amd_core.skeleton import FOOT_JOINTS
+from amd_core.skeleton import FOOT_JOINTS, LEGS
 from amd_core.stage import Mark
 
 SLIDING = 0.25  # m/s: a planted foot faster than this reads as sliding
@@ -47,7 +47,7 @@ def test_a_hurried_walks_planted_feet_stop_sliding(reference_clip, hurried_walk)
 def test_only_the_planted_feet_and_their_knees_move(hurried_walk):
     locked = lock_stance_feet(hurried_walk)
     changed = np.abs(locked - hurried_walk) > 1e-9
-    knees = [knee for _, knee, _ in LEGS]
+    knees = [knee for _, knee, _, _ in LEGS]
     ric_columns = {LAYOUT.ric.start + 3 * (joint - 1) + axis for joint in (*FOOT_JOINTS, *knees) for axis in range(3)}
     assert set(np.flatnonzero(changed.any(axis=0))) <= ric_columns
     # The root, the heading and the contact labels are the model's own.
@@ -70,7 +70,7 @@ def test_only_the_planted_feet_and_their_knees_move(hurried_walk):
 def test_held_feet_keep_the_legs_bone_lengths(hurried_walk):
     # Moving an ankle without its knee would stretch the shin by as far as the foot is held.
     before, after = features_to_joints(hurried_walk), features_to_joints(lock_stance_feet(hurried_walk))
-    for hip, knee, ankle in LEGS:
+    for hip, knee, ankle, _ in LEGS:
         drawn_shin = np.linalg.norm(before[:, ankle] - before[:, knee], axis=-1)
         knee_left_behind = np.linalg.norm(after[:, ankle] - before[:, knee], axis=-1)
         assert np.abs(knee_left_behind - drawn_shin).max() > 0.05
