@@ -16,6 +16,9 @@ from typing import Any
 from amd_core.errors import FileFormatError, InvalidInputError
 
 
+LR_SCHEDULES = ("constant", "cosine")
+
+
 @dataclass(frozen=True)
 class DurationTrainingConfig:
     """How the duration predictor is fitted on (prompt embedding, length) pairs."""
@@ -36,6 +39,11 @@ class TrainingConfig:
     learning_rate: float = 1e-4
     weight_decay: float = 0.01
     warmup_steps: int = 200
+    # After the warm-up: "constant" (the paper's fixed rate) or "cosine", which anneals to
+    # learning_rate * final_lr_fraction at the last step; a fine-tuning that starts where a
+    # constant rate has levelled off goes on falling only once the rate comes down.
+    lr_schedule: str = "constant"
+    final_lr_fraction: float = 0.1
     grad_clip: float = 1.0
     # EMA of the weights is exported; 0 disables it.
     ema_decay: float = 0.999
@@ -89,6 +97,12 @@ class TrainingConfig:
             raise InvalidInputError(f"training config: music_lr_scale must be positive, got {self.music_lr_scale}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise InvalidInputError(f"training config: ema_decay must lie in [0, 1), got {self.ema_decay}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise InvalidInputError(
+                f"training config: lr_schedule must be one of {list(LR_SCHEDULES)}, got {self.lr_schedule!r}")
+        if not 0.0 <= self.final_lr_fraction <= 1.0:
+            raise InvalidInputError(
+                f"training config: final_lr_fraction must lie in 0..1, got {self.final_lr_fraction}")
         if self.learning_rate <= 0:
             raise InvalidInputError(f"training config: learning_rate must be positive, got {self.learning_rate}")
         if not isinstance(self.loss_weights, dict):

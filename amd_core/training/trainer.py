@@ -63,10 +63,15 @@ def model_config_for(config: TrainingConfig, text_dim: int) -> DenoiserConfig:
 
 
 def learning_rate_at(config: TrainingConfig, step: int) -> float:
-    """Linear warm-up to the configured rate, then constant (the paper keeps it fixed)."""
-    if config.warmup_steps <= 0:
+    """Linear warm-up to the configured rate, then constant (the paper keeps it fixed) or cosine-annealed."""
+    warmup = max(config.warmup_steps, 0)
+    if step < warmup:
+        return config.learning_rate * (step + 1) / warmup
+    if config.lr_schedule == "constant":
         return config.learning_rate
-    return config.learning_rate * min(1.0, (step + 1) / config.warmup_steps)
+    progress = min(1.0, (step - warmup) / max(1, config.steps - 1 - warmup))
+    floor = config.final_lr_fraction
+    return config.learning_rate * (floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * progress)))
 
 
 def _autocast(device: torch.device, enabled: bool):

@@ -135,6 +135,22 @@ def test_bad_configs_name_the_file_and_the_problem(tmp_path):
         TrainingConfig(pair_fraction=1.5)
 
 
+def test_a_cosine_schedule_warms_up_then_anneals_to_its_floor_and_constant_stays():
+    from amd_core.training.trainer import learning_rate_at
+
+    cosine = TrainingConfig(steps=1000, learning_rate=2e-4, warmup_steps=100, lr_schedule="cosine",
+                            final_lr_fraction=0.05)
+    rates = [learning_rate_at(cosine, step) for step in range(1000)]
+    assert rates[0] == pytest.approx(2e-6) and rates[99] == pytest.approx(2e-4)
+    assert all(later <= earlier for earlier, later in zip(rates[99:], rates[100:]))
+    assert rates[-1] == pytest.approx(1e-5)
+    assert rates[550] == pytest.approx(0.5 * (2e-4 + 1e-5), rel=0.01)
+    constant = cosine.replace(lr_schedule="constant")
+    assert learning_rate_at(constant, 999) == pytest.approx(2e-4)
+    with pytest.raises(InvalidInputError, match="lr_schedule"):
+        TrainingConfig(lr_schedule="linear")
+
+
 def test_batches_mix_first_segments_and_continuations():
     rng = np.random.default_rng(0)
     previous = Clip(rng.normal(size=(30, 263)).astype(np.float32), ("a person walks",))
