@@ -304,11 +304,30 @@ def adherence_summary(result: AdherenceResult) -> str:
             "and past, each frame's pelvis on the same spot.")
 
 
+def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float]]:
+    """Per class, the mean take distance (cm) alone and in the timeline (nan where none was measured).
+
+    Alone, each prompt's seeds are judged in a row and give one take per pair of them; in the
+    timeline, each segment gives one take (when `timeline_takes` is on)."""
+    pairs = len(list(combinations(range(result.settings.seeds), 2)))
+    alone: dict[str, list[float]] = {}
+    if pairs:
+        for index, judged in enumerate(result.alone[::result.settings.seeds]):
+            alone.setdefault(judged.expected, []).extend(result.takes_alone_cm[index * pairs:(index + 1) * pairs])
+    timeline: dict[str, list[float]] = {}
+    for judged, take in zip(result.timeline, result.takes_timeline_cm):
+        timeline.setdefault(judged.expected, []).append(take)
+    mean = lambda values: float(np.mean(values)) if values else float("nan")  # noqa: E731
+    return {label: (mean(alone.get(label, [])), mean(timeline.get(label, []))) for label in {*alone, *timeline}}
+
+
 def adherence_tables(result: AdherenceResult) -> str:
-    """Markdown: per class, alone and in the timeline; the grouped accuracies; the takes."""
+    """Markdown: per class, alone and in the timeline, with the takes; the grouped accuracies; the summary."""
     alone, timeline = per_class(result.alone), per_class(result.timeline)
-    header = "| action class | alone | mostly judged (alone) | in the timeline | mostly judged (timeline) |"
-    lines = [header, "| --- | --- | --- | --- | --- |"]
+    takes = takes_by_class(result)
+    header = ("| action class | alone | mostly judged (alone) | in the timeline | mostly judged (timeline) "
+              "| takes cm (alone / timeline) |")
+    lines = [header, "| --- | --- | --- | --- | --- | --- |"]
 
     def top(row):
         if not row:
@@ -319,10 +338,12 @@ def adherence_tables(result: AdherenceResult) -> str:
         a, t = alone.get(label), timeline.get(label)
         if a is None and t is None:
             continue
+        take_alone, take_timeline = takes.get(label, (float("nan"), float("nan")))
         lines.append(f"| {label} | {_accuracy(a['correct'], a['total']) if a else '–'} | {top(a)} | "
-                     f"{_accuracy(t['correct'], t['total']) if t else '–'} | {top(t)} |")
+                     f"{_accuracy(t['correct'], t['total']) if t else '–'} | {top(t)} | "
+                     f"{_cm(take_alone)} / {_cm(take_timeline)} |")
     lines.append(f"| **all** | **{_accuracy(sum(j.correct for j in result.alone), len(result.alone))}** | | "
-                 f"**{_accuracy(sum(j.correct for j in result.timeline), len(result.timeline))}** | |")
+                 f"**{_accuracy(sum(j.correct for j in result.timeline), len(result.timeline))}** | | |")
     ga, gt = _grouped(result.alone), _grouped(result.timeline)
     lines += ["", "| grouped | alone | in the timeline |", "| --- | --- | --- |"]
     for name in ga:
@@ -340,6 +361,10 @@ def adherence_tables(result: AdherenceResult) -> str:
 
 def _pct(value: float) -> str:
     return "–" if not np.isfinite(value) else f"{value:.0%}"
+
+
+def _cm(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{value:.1f}"
 
 
 def _mean_cm(values: Sequence[float]) -> str:

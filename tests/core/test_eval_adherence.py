@@ -16,7 +16,12 @@ from amd_core.evaluation.adherence import (
     covered_transitions,
     load_prompts,
     required_transitions,
+    AdherenceResult,
+    AdherenceSettings,
+    Judgement,
+    adherence_tables,
     take_distance_cm,
+    takes_by_class,
     timeline_order,
 )
 from amd_core.evaluation.probe import CLASSES, kind_of
@@ -75,6 +80,19 @@ def test_takes_distance_ignores_where_the_pelvis_is():
     lifted = motion.copy()
     lifted[:, 21, 1] += 0.22     # the right wrist 22 cm higher in every frame
     assert take_distance_cm(motion, lifted) == pytest.approx(100 * 0.22 / 22)
+
+
+def test_takes_are_told_apart_by_class_so_a_copied_gesture_is_not_hidden_by_varied_walks():
+    settings = AdherenceSettings(seeds=3, timeline_segments=2)
+    alone = [Judgement(prompt, label, label, seed, None)
+             for prompt, label in (("a stroll", "walk"), ("a hello", "wave_right_hand")) for seed in range(3)]
+    timeline = [Judgement("a stroll", "walk", "walk", 0, None), Judgement("a hello", "wave_right_hand", "walk", 1, None)]
+    result = AdherenceResult(settings, alone, timeline, takes_alone_cm=[12.0, 14.0, 13.0, 2.0, 1.0, 3.0],
+                             takes_timeline_cm=[11.0, 4.0])
+    takes = takes_by_class(result)
+    assert takes["walk"] == pytest.approx((13.0, 11.0)) and takes["wave_right_hand"] == pytest.approx((2.0, 4.0))
+    row = next(line for line in adherence_tables(result).splitlines() if line.startswith("| wave_right_hand |"))
+    assert row.endswith("| 2.0 / 4.0 |")
 
 
 def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, one_torch_thread):
