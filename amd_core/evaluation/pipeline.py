@@ -65,14 +65,15 @@ def _data_id(folder: Path) -> str:
 
 
 def _shown_path(path: Path) -> str:
-    """A path inside the repository relative to it (reports are committed), any other as given."""
+    """A path inside the repository relative to it, any other by its folder's name only: reports
+    are committed, and one machine's folders mean nothing on another (the data's id says which)."""
     import amd_core
 
     root = Path(amd_core.__file__).resolve().parents[1]
     try:
         return str(Path(path).resolve().relative_to(root))
     except ValueError:
-        return str(path)
+        return Path(path).name
 
 
 def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = None) -> EvaluationResults:
@@ -99,7 +100,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
     sampling = plan.protocol.sampling
     info = {
         "model": checkpoint.name, "model_hash": checkpoint.content_hash, "model_data": checkpoint.config.data_id,
-        "model_step": checkpoint.config.step, "data": None if plan.data is None else str(plan.data),
+        "model_step": checkpoint.config.step, "data": None if plan.data is None else _shown_path(plan.data),
         "data_id": None if plan.data is None else _data_id(Path(plan.data)),
         "evaluator": _shown_path(plan.evaluator), "test_clips": len(clips),
         "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance, "bf16": sampling.bf16,
