@@ -23,10 +23,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from amd_core.data.folder import HumanML3DFolder  # noqa: E402
 from amd_core.evaluation.adherence import take_distance_cm  # noqa: E402
-from amd_core.evaluation.probe import class_of_clip  # noqa: E402
-from amd_core.features import features_to_joints  # noqa: E402
+from amd_core.evaluation.probe import labelled_joints  # noqa: E402
 
 # Shorter captures (most raises last 3-4 s) are compared over their common length.
 MIN_FRAMES = 60
@@ -34,15 +32,11 @@ MIN_FRAMES = 60
 
 def performances(data: Path, frames: int) -> dict[str, list[np.ndarray]]:
     """The first `frames` frames of joints of every original (unmirrored, unjoined) clip, by class."""
-    folder = HumanML3DFolder(data)
     by_class: dict[str, list[np.ndarray]] = {}
     for split in ("train", "val", "test"):
-        for name in folder.split(split):
-            label = class_of_clip(name)
-            if label is None or "mirror" in name or "__" in name or folder.motion_rows(name) < MIN_FRAMES:
-                continue
-            joints = features_to_joints(np.asarray(folder.features(name), dtype=np.float64))
-            by_class.setdefault(label, []).append(joints[:frames])
+        for name, label, joints in labelled_joints(data, split, MIN_FRAMES):
+            if "mirror" not in name and "__" not in name:
+                by_class.setdefault(label, []).append(joints[:frames])
     return by_class
 
 

@@ -22,6 +22,7 @@ nothing to choose from.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -309,7 +310,7 @@ def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float]]:
 
     Alone, each prompt's seeds are judged in a row and give one take per pair of them; in the
     timeline, each segment gives one take (when `timeline_takes` is on)."""
-    pairs = len(list(combinations(range(result.settings.seeds), 2)))
+    pairs = math.comb(result.settings.seeds, 2)
     alone: dict[str, list[float]] = {}
     if pairs:
         for index, judged in enumerate(result.alone[::result.settings.seeds]):
@@ -317,8 +318,12 @@ def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float]]:
     timeline: dict[str, list[float]] = {}
     for judged, take in zip(result.timeline, result.takes_timeline_cm):
         timeline.setdefault(judged.expected, []).append(take)
-    mean = lambda values: float(np.mean(values)) if values else float("nan")  # noqa: E731
-    return {label: (mean(alone.get(label, [])), mean(timeline.get(label, []))) for label in {*alone, *timeline}}
+    return {label: (_mean_or_nan(alone.get(label, [])), _mean_or_nan(timeline.get(label, [])))
+            for label in {*alone, *timeline}}
+
+
+def _mean_or_nan(values: Sequence[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")
 
 
 def adherence_tables(result: AdherenceResult) -> str:

@@ -32,7 +32,7 @@ and prints the held-out accuracy).
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
@@ -401,21 +401,23 @@ class LabelledMotion:
     measurements: Measurements
 
 
-def labelled_motions(root, split: str, min_frames: int = MIN_CLIP_FRAMES) -> list[LabelledMotion]:
-    """Every clip of a split of a Bandai-Namco HumanML3D folder whose content maps to a class,
-    measured (whole clips, decoded from their features; shorter than `min_frames` left out)."""
+def labelled_joints(root, split: str, min_frames: int = MIN_CLIP_FRAMES) -> Iterator[tuple[str, str, np.ndarray]]:
+    """(name, class, joints) of every clip of a split of a Bandai-Namco HumanML3D folder whose
+    content maps to a class (whole clips, decoded from their features; shorter than `min_frames` left out)."""
     from amd_core.data.folder import HumanML3DFolder
     from amd_core.features import features_to_joints
 
     folder = HumanML3DFolder(root)
-    result = []
     for name in folder.split(split):
         label = class_of_clip(name)
         if label is None or folder.motion_rows(name) < min_frames:
             continue
-        joints = features_to_joints(np.asarray(folder.features(name), dtype=np.float64))
-        result.append(LabelledMotion(name, label, measure(joints)))
-    return result
+        yield name, label, features_to_joints(np.asarray(folder.features(name), dtype=np.float64))
+
+
+def labelled_motions(root, split: str, min_frames: int = MIN_CLIP_FRAMES) -> list[LabelledMotion]:
+    """`labelled_joints`, measured."""
+    return [LabelledMotion(name, label, measure(joints)) for name, label, joints in labelled_joints(root, split, min_frames)]
 
 
 def grouped_accuracy(truth: Sequence[str | None], predicted: Sequence[str]) -> dict[str, tuple[int, int]]:
