@@ -15,6 +15,11 @@ of each foot joint on the frames where the real motion has that foot in contact,
 units of the velocity channels' standard deviation (so it needs the normaliser's Mean/Std).
 The paper's terms score velocities and contacts apart, so a prediction can hold both nearly
 right and still let a planted foot drift: feet slide. This term ties the two together.
+A second, also off by default: foot_slide, the error of each foot joint's horizontal velocity
+on the real motion's contact frames in the motion the prediction *decodes to* (root
+integrated, ric placed around it), in units of 0.25 m/s. foot_skate scores the velocity channels, which
+the decoder never reads; the feet a user sees come from the root and ric channels, and
+those can drift while the velocity channels read zero.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
@@ -29,13 +34,13 @@ import torch
 
 from amd_core.diffusion.schedule import GaussianSchedule
 from amd_core.errors import InvalidInputError
-from amd_core.features import FeatureLayout
+from amd_core.features import FeatureLayout, features_to_joints
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
-from amd_core.motion_format import FEATURE_DIM
+from amd_core.motion_format import FEATURE_DIM, FPS
 from amd_core.skeleton import FOOT_JOINTS
 
-LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate")
+LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide")
 
 
 @dataclass(frozen=True)
@@ -48,6 +53,7 @@ class LossWeights:
     velocities: float = 1.0
     foot: float = 1.0
     foot_skate: float = 0.0
+    foot_slide: float = 0.0
 
     def __post_init__(self) -> None:
         for name in LOSS_TERMS:
@@ -97,10 +103,39 @@ def foot_skate(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, s
     return (velocity.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
+# The benchmarks' sliding threshold: a planted foot moving faster than this is seen to slide.
+_SLIDE_SPEED_UNIT = 0.25  # m/s
+
+
+def _decoded_foot_steps(features: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+    """Horizontal step of each foot joint from row t to t+1 (B, F-1, 4, 2), in units of 0.25 m/s.
+
+    Each pair of rows is decoded on its own, so a step is measured in row t's facing frame:
+    heading drift accumulated over earlier rows neither turns it nor sends it gradients.
+    """
+    rows = features.float() * stats.std + stats.mean
+    pairs = torch.stack([rows[:, :-1], rows[:, 1:]], dim=2)  # (B, F-1, 2, 263)
+    feet = features_to_joints(pairs)[..., list(FOOT_JOINTS), :][..., [0, 2]]
+    return (feet[:, :, 1] - feet[:, :, 0]) * (FPS / _SLIDE_SPEED_UNIT)
+
+
+def foot_slide(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+    """Squared error of the decoded horizontal foot velocity against the real one's, on contact frames.
+
+    Matched to the real velocity, not pulled to zero: captured contacts are thresholded, and
+    a planted foot still creeps a little (about 0.17 m/s rms in the data); zero would bias.
+    """
+    error = _decoded_foot_steps(pred, stats) - _decoded_foot_steps(target, stats)
+    contact_channels = slice(FeatureLayout.foot_contact.start, FeatureLayout.foot_contact.stop)
+    contact = target[:, :-1, contact_channels].float() * stats.std[contact_channels] + stats.mean[contact_channels]
+    contact = (contact > 0.5).float() * (weight[:, :-1] * weight[:, 1:])[..., None]  # row t's contact is its step t -> t+1
+    return (error.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
+
+
 def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
                       weights: LossWeights = LossWeights(),
                       stats: FeatureStatistics | None = None) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 (and foot_skate, with `stats`) and their weighted total, over valid frames only."""
+    """The named terms of Eq. 8-12 (and foot_skate / foot_slide, with `stats`) and their weighted total, over valid frames only."""
     if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
         raise InvalidInputError(
             f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, {FEATURE_DIM})")
@@ -117,10 +152,13 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                        + _masked_mse(pred, target, weight, layout.local_vel)),
         "foot": _masked_mse(pred, target, weight, layout.foot_contact),
     }
-    if weights.foot_skate > 0 and stats is None:
-        raise InvalidInputError("the foot_skate term needs the feature statistics (Mean/Std): pass stats")
+    if (weights.foot_skate > 0 or weights.foot_slide > 0) and stats is None:
+        raise InvalidInputError("the foot_skate and foot_slide terms need the feature statistics (Mean/Std): pass stats")
     if stats is not None:
         terms["foot_skate"] = foot_skate(pred, target, weight, stats)
+        # Decoding costs a little: only when it counts.
+        if weights.foot_slide > 0:
+            terms["foot_slide"] = foot_slide(pred, target, weight, stats)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 

@@ -278,6 +278,33 @@ def test_padded_frames_of_a_mixed_batch_come_out_zero(model):
     assert torch.all(out[1, 15:] == 0) and out[1, :15].abs().mean() > 0.1
 
 
+def test_foot_slide_scores_feet_that_drift_in_the_decoded_motion():
+    """A planted foot whose velocity channels read zero but whose decoded position creeps
+    (the root steps while ric holds still) is sliding: foot_slide sees it, foot_skate cannot."""
+    from amd_core.diffusion.losses import FeatureStatistics, LossWeights, motion_loss_terms
+    from amd_core.features import FeatureLayout
+
+    stats = FeatureStatistics(torch.zeros(263), torch.ones(263))
+    target = torch.zeros(1, 12, 263)
+    target[..., FeatureLayout.foot_contact] = 1.0  # every foot planted, standing still
+    mask = torch.ones(1, 12, dtype=torch.bool)
+    weights = LossWeights(foot_slide=1.0)
+    assert float(motion_loss_terms(target.clone(), target, mask, weights, stats)["foot_slide"]) == 0.0
+    creeping = target.clone()
+    creeping[..., FeatureLayout.root_lin_vel.start] = 0.025  # the root steps 2.5 cm a frame: 0.5 m/s
+    terms = motion_loss_terms(creeping, target, mask, weights, stats)
+    assert float(terms["foot_skate"]) == 0.0  # its velocity channels still say the feet are still
+    assert float(terms["foot_slide"]) == pytest.approx(4.0, rel=1e-4)  # (0.5 m/s / 0.25 m/s)^2 every foot
+    # turning on the spot swings the feet round the root: that slides them too
+    turning = target.clone()
+    turning[..., FeatureLayout.ric] = 0.1
+    turning[..., FeatureLayout.root_rot_vel] = 0.05
+    assert float(motion_loss_terms(turning, target, mask, weights, stats)["foot_slide"]) > 0.1
+    # a foot in the air may move
+    target[..., FeatureLayout.foot_contact] = 0.0
+    assert float(motion_loss_terms(creeping, target, mask, weights, stats)["foot_slide"]) == 0.0
+
+
 def test_sampling_refuses_bad_requests(model, cond):
     with pytest.raises(InvalidInputError, match="unknown sampler"):
         sample(model, cond, 24, sampler="euler")
