@@ -13,10 +13,10 @@ centimetres at the seam, and at 20 fps a jump is a pop. Three ways to join (`SEA
                  velocities, root height, joint positions) and to the rotations and velocities
                  that go with them, so joints, rotations and exporters see one motion.
                  The model sometimes holds the past pose for a few rows and then jumps to
-                 its own in one frame (a hand or foot moving a metre at once): the blend is
-                 then applied after that jump (the last of the first `JUMP_SEARCH` rows whose
-                 step is far beyond the segment's own frame-to-frame motion), and the rows
-                 before it hold the past's last pose instead of snapping.
+                 its own in one frame (a hand or foot moving a metre at once): the rows
+                 before that jump (the last of the first `JUMP_SEARCH` rows whose step is far
+                 beyond the segment's own frame-to-frame motion) are then replaced by the
+                 motion after it, run backwards, and the blend runs over them too.
   "prefix"       the new segment is sampled `frames` rows longer, those first rows inpainted
                  with the previous segment's last rows (known values held in every estimate)
                  and then cut off: the model itself draws the seam inside its own window. The
@@ -81,13 +81,15 @@ def inertialize(previous: np.ndarray, features: np.ndarray, frames: int = SEAM_F
     if previous.ndim == 2 and features.ndim == 2 and previous.shape[1] == features.shape[1] and len(features) > 2:
         start = jump_row(previous, features)
         if start > 0:
-            # The rows before the model's jump hold the past pose (with its velocities) instead of
-            # snapping; the blend then runs from there into what the model drew after the jump.
-            head = features[:start].copy()
-            head[:, _POSE] = previous[-1, _POSE]
-            head[:, _VELOCITY] = previous[-1, _VELOCITY]
-            tail = _inertialize(np.concatenate([previous, head], axis=0), features[start:], frames)
-            return np.concatenate([head, tail], axis=0).astype(np.float32)
+            # The rows before the model's jump are its copy of the past, not motion: they are
+            # replaced by its motion after the jump run backwards at its first step's pace, and
+            # the blend from the past runs over them and `frames` rows more. Holding the past
+            # pose there instead froze every limb at the seam: a swinging foot stopped dead in
+            # one frame (bench_seams' worst seams, walks into a raised hand: 1,300-1,800 m/s^3).
+            head = np.repeat(features[start:start + 1], start, axis=0)
+            pace = features[start + 1, _POSE] - features[start, _POSE]
+            head[:, _POSE] += (np.arange(start) - start)[:, None] * pace
+            return _inertialize(previous, np.concatenate([head, features[start:]], axis=0), frames + start)
     return _inertialize(previous, features, frames)
 
 

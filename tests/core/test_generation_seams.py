@@ -127,6 +127,16 @@ def test_a_jump_the_model_makes_just_after_the_seam_is_blended_away():
     steps = np.abs(np.diff(np.concatenate([previous[-1:], blended])[:, ric], axis=0)).max(axis=-1)
     assert steps.max() < 0.1, steps[:12]
     np.testing.assert_allclose(blended[20:], after[20:], atol=1e-5)  # the rest is the model's own
+    # A limb moving at the seam keeps moving into the blend: it does not stop dead for the
+    # model's held rows (2 cm a frame to nothing in one frame is a pop at 20 fps).
+    ramp = np.zeros((40, FEATURE_DIM))
+    ramp[:, ric] = 0.02 * np.arange(40)[:, None]
+    after = np.zeros((80, FEATURE_DIM))
+    after[:3, ric] = ramp[-1, ric]
+    after[3:, ric] = ramp[-1, ric] + 0.3 + 0.02 * np.arange(77)[:, None]
+    joined = np.concatenate([ramp[-6:], inertialize(ramp, after)[:20]])[:, ric]
+    jerk = np.abs(np.diff(joined, n=3, axis=0)).max()
+    assert jerk < 0.005, jerk
 
 
 def test_smoothing_takes_the_tremor_out_and_keeps_the_motion(default_checkpoint):
