@@ -34,10 +34,11 @@ import torch
 
 from amd_core.diffusion.schedule import GaussianSchedule
 from amd_core.errors import InvalidInputError
-from amd_core.features import FeatureLayout, features_to_joints
+from amd_core.features import FeatureLayout, root_trajectory
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 from amd_core.motion_format import FEATURE_DIM, FPS
+from amd_core.rotations import qinv, qrot
 from amd_core.skeleton import FOOT_JOINTS
 
 LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide")
@@ -105,17 +106,22 @@ def foot_skate(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, s
 
 # The benchmarks' sliding threshold: a planted foot moving faster than this is seen to slide.
 _SLIDE_SPEED_UNIT = 0.25  # m/s
+_FOOT_RIC = [joint - 1 for joint in FOOT_JOINTS]  # ric holds joints 1..21
 
 
 def _decoded_foot_steps(features: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
     """Horizontal step of each foot joint from row t to t+1 (B, F-1, 4, 2), in units of 0.25 m/s.
 
-    Each pair of rows is decoded on its own, so a step is measured in row t's facing frame:
-    heading drift accumulated over earlier rows neither turns it nor sends it gradients.
+    Each pair of rows is decoded on its own (as `features_to_joints` would, for the foot
+    joints only), so a step is measured in row t's facing frame: heading drift accumulated
+    over earlier rows neither turns it nor sends it gradients.
     """
     rows = features.float() * stats.std + stats.mean
-    pairs = torch.stack([rows[:, :-1], rows[:, 1:]], dim=2)  # (B, F-1, 2, 263)
-    feet = features_to_joints(pairs)[..., list(FOOT_JOINTS), :][..., [0, 2]]
+    root = torch.stack([rows[:, :-1, :4], rows[:, 1:, :4]], dim=2)  # (B, F-1, 2, 4): what the root reads
+    quat, position = root_trajectory(root)
+    ric = rows[..., FeatureLayout.ric].reshape(*rows.shape[:2], -1, 3)[:, :, _FOOT_RIC]
+    ric = torch.stack([ric[:, :-1], ric[:, 1:]], dim=2)  # (B, F-1, 2, 4, 3)
+    feet = qrot(qinv(quat)[..., None, :].expand(*ric.shape[:-1], 4), ric)[..., [0, 2]] + position[..., None, [0, 2]]
     return (feet[:, :, 1] - feet[:, :, 0]) * (FPS / _SLIDE_SPEED_UNIT)
 
 

@@ -305,6 +305,22 @@ def test_foot_slide_scores_feet_that_drift_in_the_decoded_motion():
     assert float(motion_loss_terms(creeping, target, mask, weights, stats)["foot_slide"]) == 0.0
 
 
+def test_foot_slide_measures_the_feet_the_decoder_draws():
+    """The loss decodes only the feet, row pair by row pair: the same steps as decoding the whole motion."""
+    from amd_core.diffusion.losses import FeatureStatistics, _decoded_foot_steps
+    from amd_core.features import features_to_joints
+    from amd_core.skeleton import FOOT_JOINTS
+
+    rng = np.random.default_rng(3)
+    rows = torch.from_numpy(rng.normal(0, 0.05, (2, 30, 263))).float()
+    rows[..., 0] = torch.linspace(-0.2, 0.3, 30)  # turning, so the facing frames differ row to row
+    stats = FeatureStatistics(torch.zeros(263), torch.ones(263))
+    feet = features_to_joints(rows.double())[..., list(FOOT_JOINTS), :][..., [0, 2]]
+    speed = torch.linalg.norm(feet[:, 1:] - feet[:, :-1], dim=-1) * 20 / 0.25
+    steps = torch.linalg.norm(_decoded_foot_steps(rows, stats), dim=-1)
+    torch.testing.assert_close(steps.double(), speed, rtol=1e-4, atol=1e-4)
+
+
 def test_sampling_refuses_bad_requests(model, cond):
     with pytest.raises(InvalidInputError, match="unknown sampler"):
         sample(model, cond, 24, sampler="euler")
