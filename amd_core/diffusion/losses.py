@@ -19,7 +19,9 @@ A second, also off by default: foot_slide, the error of each foot joint's horizo
 on the real motion's contact frames in the motion the prediction *decodes to* (root
 integrated, ric placed around it), in units of 0.25 m/s. foot_skate scores the velocity channels, which
 the decoder never reads; the feet a user sees come from the root and ric channels, and
-those can drift while the velocity channels read zero.
+those can drift while the velocity channels read zero. At weight 0.5 (3,200 steps from the
+default) it cut the model's own sliding from 22% to 15% of planted frames but slowed travel:
+runs were judged walks, adherence 88% -> 69%; the default model does not use it.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
