@@ -57,21 +57,28 @@ class LossWeights:
     foot: float = 1.0
     foot_skate: float = 0.0
     foot_slide: float = 0.0
+    # foot_slide only on samples noised to a timestep below this: from a noisier one the
+    # contact timing is a guess, and matching guessed foot velocities teaches slower travel.
+    foot_slide_below_t: int = 1000
 
     def __post_init__(self) -> None:
         for name in LOSS_TERMS:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or value < 0:
                 raise InvalidInputError(f"LossWeights.{name} must be a number >= 0, got {value!r}")
+        if not isinstance(self.foot_slide_below_t, int) or not 1 <= self.foot_slide_below_t <= 1000:
+            raise InvalidInputError(
+                f"LossWeights.foot_slide_below_t must be a whole timestep in 1..1000, got {self.foot_slide_below_t!r}")
 
     def to_dict(self) -> dict[str, float]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "LossWeights":
-        unknown = sorted(set(data) - set(LOSS_TERMS))
+        unknown = sorted(set(data) - set(LOSS_TERMS) - {"foot_slide_below_t"})
         if unknown:
-            raise InvalidInputError(f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)}")
+            raise InvalidInputError(
+                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and foot_slide_below_t)")
         return cls(**dict(data))
 
 
@@ -127,23 +134,31 @@ def _decoded_foot_steps(features: torch.Tensor, stats: FeatureStatistics) -> tor
     return (feet[:, :, 1] - feet[:, :, 0]) * (FPS / _SLIDE_SPEED_UNIT)
 
 
-def foot_slide(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+def foot_slide(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics,
+               samples: torch.Tensor | None = None) -> torch.Tensor:
     """Squared error of the decoded horizontal foot velocity against the real one's, on contact frames.
 
     Matched to the real velocity, not pulled to zero: captured contacts are thresholded, and
     a planted foot still creeps a little (about 0.17 m/s rms in the data); zero would bias.
+    `samples` (B,) weighs each motion of the batch (default: all 1).
     """
     error = _decoded_foot_steps(pred, stats) - _decoded_foot_steps(target, stats)
     contact_channels = slice(FeatureLayout.foot_contact.start, FeatureLayout.foot_contact.stop)
     contact = target[:, :-1, contact_channels].float() * stats.std[contact_channels] + stats.mean[contact_channels]
     contact = (contact > 0.5).float() * (weight[:, :-1] * weight[:, 1:])[..., None]  # row t's contact is its step t -> t+1
+    if samples is not None:
+        contact = contact * samples.float()[:, None, None]
     return (error.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
 def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
                       weights: LossWeights = LossWeights(),
-                      stats: FeatureStatistics | None = None) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 (and foot_skate / foot_slide, with `stats`) and their weighted total, over valid frames only."""
+                      stats: FeatureStatistics | None = None,
+                      t: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    """The named terms of Eq. 8-12 (and foot_skate / foot_slide, with `stats`) and their weighted total, over valid frames only.
+
+    `t` (B,), the timesteps the predictions were made from, gates foot_slide (`foot_slide_below_t`).
+    """
     if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
         raise InvalidInputError(
             f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, {FEATURE_DIM})")
@@ -166,7 +181,8 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
         terms["foot_skate"] = foot_skate(pred, target, weight, stats)
         # Decoding costs a little: only when it counts.
         if weights.foot_slide > 0:
-            terms["foot_slide"] = foot_slide(pred, target, weight, stats)
+            samples = None if t is None else t < weights.foot_slide_below_t
+            terms["foot_slide"] = foot_slide(pred, target, weight, stats, samples)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 
@@ -196,4 +212,4 @@ def training_losses(
     cond = cond.with_drop(cond.drop | drop)
     x_t = schedule.q_sample(x0, t, noise)
     pred = model(x_t, t, cond, generator=generator)
-    return motion_loss_terms(pred, x0, cond.frame_mask, weights, stats)
+    return motion_loss_terms(pred, x0, cond.frame_mask, weights, stats, t)

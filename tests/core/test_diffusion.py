@@ -300,6 +300,13 @@ def test_foot_slide_scores_feet_that_drift_in_the_decoded_motion():
     turning[..., FeatureLayout.ric] = 0.1
     turning[..., FeatureLayout.root_rot_vel] = 0.05
     assert float(motion_loss_terms(turning, target, mask, weights, stats)["foot_slide"]) > 0.1
+    # only on predictions made from little noise, when foot_slide_below_t says so
+    gated = LossWeights(foot_slide=1.0, foot_slide_below_t=200)
+    assert float(motion_loss_terms(creeping, target, mask, gated, stats, torch.tensor([500]))["foot_slide"]) == 0.0
+    assert float(motion_loss_terms(creeping, target, mask, gated, stats, torch.tensor([100]))["foot_slide"]) == pytest.approx(4.0, rel=1e-4)
+    with pytest.raises(InvalidInputError, match="foot_slide_below_t"):
+        LossWeights(foot_slide_below_t=0)
+    assert LossWeights.from_dict({"foot_slide": 0.5, "foot_slide_below_t": 200}).foot_slide_below_t == 200
     # a foot in the air may move
     target[..., FeatureLayout.foot_contact] = 0.0
     assert float(motion_loss_terms(creeping, target, mask, weights, stats)["foot_slide"]) == 0.0
