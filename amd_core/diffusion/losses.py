@@ -102,14 +102,18 @@ class FeatureStatistics:
 _FOOT_VELOCITY_CHANNELS = [FeatureLayout.local_vel.start + 3 * j + k for j in FOOT_JOINTS for k in range(3)]
 
 
+def _planted(target: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+    """(B, F, 4) 1.0 where the real motion has that foot joint in contact (its label, denormalised, over 0.5)."""
+    part = FeatureLayout.foot_contact
+    return (target[..., part].float() * stats.std[part] + stats.mean[part] > 0.5).float()
+
+
 def foot_skate(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
     """Mean squared foot velocity (in Std units) where the real motion's foot is in contact."""
     channels = torch.tensor(_FOOT_VELOCITY_CHANNELS, device=pred.device)
-    contact_channels = slice(FeatureLayout.foot_contact.start, FeatureLayout.foot_contact.stop)
     velocity = pred[..., channels].float() * stats.std[channels] + stats.mean[channels]
     velocity = (velocity / stats.std[channels]).reshape(*pred.shape[:2], len(FOOT_JOINTS), 3)
-    contact = target[..., contact_channels].float() * stats.std[contact_channels] + stats.mean[contact_channels]
-    contact = (contact > 0.5).float() * weight[..., None]
+    contact = _planted(target, stats) * weight[..., None]
     return (velocity.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
@@ -143,9 +147,7 @@ def foot_slide(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, s
     `samples` (B,) weighs each motion of the batch (default: all 1).
     """
     error = _decoded_foot_steps(pred, stats) - _decoded_foot_steps(target, stats)
-    contact_channels = slice(FeatureLayout.foot_contact.start, FeatureLayout.foot_contact.stop)
-    contact = target[:, :-1, contact_channels].float() * stats.std[contact_channels] + stats.mean[contact_channels]
-    contact = (contact > 0.5).float() * (weight[:, :-1] * weight[:, 1:])[..., None]  # row t's contact is its step t -> t+1
+    contact = _planted(target[:, :-1], stats) * (weight[:, :-1] * weight[:, 1:])[..., None]  # row t's contact is its step t -> t+1
     if samples is not None:
         contact = contact * samples.float()[:, None, None]
     return (error.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
