@@ -13,6 +13,8 @@ Samplers (over `steps` evenly spaced timesteps of the schedule, T-1 first):
 Classifier-free guidance as Eq. 14 with weight `guidance` (one forward of batch 2B).
 A `correction` (x0 -> x0) edits every estimate before it is re-noised: guidance of the root
 trajectory toward a mark (`amd_core.generation.marks`) steers the whole motion that way.
+A `spread` (`amd_core.diffusion.take_spread.TakeSpread`) keeps the noisiest steps' estimates
+apart from earlier takes, so a regenerated take is not a copy of the one before.
 Inpainting (`Inpaint(mask, values)`): known entries are held at their values in every x0
 estimate and re-noised to the current timestep in the noisy motion, so the output keeps them
 exactly (the Fill baseline of Sec. 4.3 refills a window with the rest held fixed).
@@ -39,6 +41,7 @@ from torch import nn
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES, GuidedDenoiser
 from amd_core.diffusion.schedule import GaussianSchedule
 from amd_core.errors import InvalidInputError
+from amd_core.diffusion.take_spread import TakeSpread
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 
@@ -134,6 +137,7 @@ class _Plan:
     known_values: torch.Tensor | None  # (B, F, C) float32
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
     condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
+    spread: "TakeSpread | None" = None  # earlier takes to keep the layout apart from
 
 
 # Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding
@@ -194,6 +198,7 @@ def sample_progressive(
     guidance_mode: str = DEFAULT_GUIDANCE_MODE,
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
     condition_noise: float = 0.0,
+    spread: TakeSpread | None = None,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
@@ -227,7 +232,8 @@ def sample_progressive(
     elif noise.shape != shape:
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
-                 generator, known, known_values, correction, effective_condition_noise(condition_noise, steps))
+                 generator, known, known_values, correction, effective_condition_noise(condition_noise, steps),
+                 spread)
     return _loop(plan, noise.to(torch.float32))
 
 
@@ -255,6 +261,8 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
             x0 = x0.float() * valid
             if plan.correction is not None:
                 x0 = plan.correction(x0) * valid
+            if plan.spread is not None and plan.spread.applies_at(t / plan.schedule.num_timesteps):
+                x0 = plan.spread.apply(x0) * valid
             if plan.known is not None:
                 x0 = torch.where(plan.known, plan.known_values, x0)
             if t_next is not None:

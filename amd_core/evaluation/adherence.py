@@ -13,10 +13,14 @@ caption of the training data) names one action class of the kinematic probe
              follows every other kind of action (travel, hand, bow), each segment judged in
              its own frame where the one before left off (`timeline_order`).
 
-"Takes" measures how far two seeds of the same prompt and past lie apart: the mean joint
+"Takes" measures how far two takes of the same prompt and past lie apart: the mean joint
 distance between the two motions, frame by frame, after moving each frame's pelvis onto the
 same spot on the floor (cm). A model whose takes lie a few centimetres apart gives the user
-nothing to choose from.
+nothing to choose from. Two kinds are measured: two seeds drawn independently (alone), and
+what *Regenerate* gives (`regenerated`): a new seed kept apart from the take already there
+(the generator's `take_spread`), alone against the first seed and in the timeline against
+each segment's take; the regenerated takes are judged by the probe too, since a take that
+differs by no longer doing what was asked is no take.
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ from amd_core.evaluation.probe import (
 )
 
 PROMPTS_FILE = "adherence_prompts.json"
+REGENERATE_SEED = 10_007  # added to a take's seed for its regenerated take
 KINDS = ("travel", "hand", "bow")
 
 
@@ -65,7 +70,8 @@ class AdherenceSettings:
     frames: int | None = 120          # feature rows per segment (None: the duration predictor's)
     seeds: int = 3                    # seeds per prompt when generated alone
     timeline_segments: int = 40
-    timeline_takes: bool = True       # a second take of every timeline segment (for the takes measure)
+    timeline_takes: bool = True       # a regenerated take of every timeline segment (for the takes measure)
+    regenerated: bool = True          # alone, a regenerated take of every prompt's first seed
     seed: int = 0
     parts: tuple[str, ...] = ("alone", "timeline")
 
@@ -157,16 +163,23 @@ class AdherenceResult:
     alone: list[Judgement] = field(default_factory=list)
     timeline: list[Judgement] = field(default_factory=list)
     takes_alone_cm: list[float] = field(default_factory=list)      # one per pair of seeds of a prompt
-    takes_timeline_cm: list[float] = field(default_factory=list)   # one per timeline segment
+    takes_timeline_cm: list[float] = field(default_factory=list)   # one per timeline segment (regenerated)
     transitions_required: int = 0
     transitions_covered: int = 0
     info: dict = field(default_factory=dict)
+    regenerated: list[Judgement] = field(default_factory=list)     # alone, one per prompt
+    regenerated_timeline: list[Judgement] = field(default_factory=list)  # one per timeline segment
+    takes_regenerated_cm: list[float] = field(default_factory=list)  # alone: regenerated vs first seed
 
     def to_dict(self) -> dict:
         return {"settings": asdict(self.settings), "info": self.info,
                 "alone": [j.to_dict() for j in self.alone], "timeline": [j.to_dict() for j in self.timeline],
                 "alone_by_class": per_class(self.alone), "timeline_by_class": per_class(self.timeline),
                 "takes_alone_cm": self.takes_alone_cm, "takes_timeline_cm": self.takes_timeline_cm,
+                "regenerated": [j.to_dict() for j in self.regenerated],
+                "regenerated_timeline": [j.to_dict() for j in self.regenerated_timeline],
+                "regenerated_by_class": per_class(self.regenerated + self.regenerated_timeline),
+                "takes_regenerated_cm": self.takes_regenerated_cm,
                 "transitions_required": self.transitions_required, "transitions_covered": self.transitions_covered}
 
 
@@ -230,19 +243,28 @@ def evaluate_adherence(
     thresholds = thresholds or THRESHOLDS
     say = log or (lambda line: None)
     alone, takes_alone, timeline, takes_timeline = [], [], [], []
+    regenerated, regenerated_timeline, takes_regenerated = [], [], []
     if "alone" in settings.parts:
         count = sum(len(v) for v in prompts.values())
         done = 0
         for label, texts in prompts.items():
             for prompt in texts:
-                motions = []
+                motions, first = [], None
                 for k in range(settings.seeds):
                     seed = settings.seed + k
                     result = _finish(generator, SegmentRequest(prompt, settings.frames, seed), None, 0)
+                    first = first or result
                     joints = features_to_joints(result.features)
                     motions.append(joints)
                     alone.append(_judge(prompt, label, seed, joints, thresholds))
                 takes_alone += [take_distance_cm(a, b) for a, b in combinations(motions, 2)]
+                if settings.regenerated:
+                    seed = settings.seed + REGENERATE_SEED
+                    again = _finish(generator, SegmentRequest(prompt, first.frames, seed, away_from=(first.features,)),
+                                    None, 0)
+                    joints = features_to_joints(again.features)
+                    regenerated.append(_judge(prompt, label, seed, joints, thresholds))
+                    takes_regenerated.append(take_distance_cm(motions[0], joints))
                 done += 1
                 say(f"alone {done}/{count} [{label}] {prompt!r}: "
                     + ", ".join(j.predicted for j in alone[-settings.seeds:]))
@@ -260,9 +282,13 @@ def evaluate_adherence(
             previous = results[-1] if results else None
             results.append(_finish(generator, SegmentRequest(prompt, settings.frames, seed), previous, index))
             if settings.timeline_takes:
-                other = _finish(generator, SegmentRequest(prompt, settings.frames, seed + 10_007), previous, index)
-                takes_timeline.append(take_distance_cm(features_to_joints(results[-1].features),
-                                                       features_to_joints(other.features)))
+                # Regenerate selected on this segment: a new seed, the same past, kept apart from its take.
+                take = results[-1]
+                other = _finish(generator, SegmentRequest(prompt, take.frames, seed + REGENERATE_SEED,
+                                                          away_from=(take.features,)), previous, index)
+                joints = features_to_joints(other.features)
+                takes_timeline.append(take_distance_cm(features_to_joints(take.features), joints))
+                regenerated_timeline.append(_judge(prompt, label, other.seed, joints, thresholds))
         stitched = stitch(results)
         for index, (label, result) in enumerate(zip(order, results)):
             joints = stitched.joints[stitched.segment_of_frame == index]
@@ -271,7 +297,8 @@ def evaluate_adherence(
     info = {"steps": getattr(generator, "steps", None), "guidance": getattr(generator, "guidance", None),
             "sampler": getattr(generator, "sampler", None), "prompts": sum(len(v) for v in prompts.values()),
             "thresholds": thresholds.to_dict()}
-    return AdherenceResult(settings, alone, timeline, takes_alone, takes_timeline, required, covered, info)
+    return AdherenceResult(settings, alone, timeline, takes_alone, takes_timeline, required, covered, info,
+                           regenerated, regenerated_timeline, takes_regenerated)
 
 
 # -- tables ---------------------------------------------------------------------------------------
@@ -301,25 +328,32 @@ def adherence_summary(result: AdherenceResult) -> str:
     return (f"Paraphrased prompts (`amd_core/evaluation/adherence_prompts.json`, none a training caption), "
             f"{' and '.join(parts)}; every segment {frames}, sampled with {info.get('steps')} steps of "
             f"`{info.get('sampler')}`, guidance {info.get('guidance')}. Each segment is judged by the kinematic "
-            "probe in its own starting frame. Takes: the mean joint distance of two seeds of the same prompt "
-            "and past, each frame's pelvis on the same spot.")
+            "probe in its own starting frame. Takes: the mean joint distance of two takes of the same prompt "
+            "and past, each frame's pelvis on the same spot: two seeds drawn independently, and what "
+            "Regenerate gives (a new seed kept apart from the take there), alone and in the timeline.")
 
 
-def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float]]:
-    """Per class, the mean take distance (cm) alone and in the timeline (nan where none was measured).
+def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float, float]]:
+    """Per class, the mean take distance (cm): two seeds alone, a regenerated take alone, a
+    regenerated take in the timeline (nan where none was measured).
 
-    Alone, each prompt's seeds are judged in a row and give one take per pair of them; in the
-    timeline, each segment gives one take (when `timeline_takes` is on)."""
+    Alone, each prompt's seeds are judged in a row and give one take per pair of them, and one
+    regenerated take against the first seed; in the timeline, each segment gives one
+    regenerated take (when `timeline_takes` is on)."""
     pairs = math.comb(result.settings.seeds, 2)
     alone: dict[str, list[float]] = {}
     if pairs:
         for index, judged in enumerate(result.alone[::result.settings.seeds]):
             alone.setdefault(judged.expected, []).extend(result.takes_alone_cm[index * pairs:(index + 1) * pairs])
+    again: dict[str, list[float]] = {}
+    for judged, take in zip(result.regenerated, result.takes_regenerated_cm):
+        again.setdefault(judged.expected, []).append(take)
     timeline: dict[str, list[float]] = {}
     for judged, take in zip(result.timeline, result.takes_timeline_cm):
         timeline.setdefault(judged.expected, []).append(take)
-    return {label: (_mean_or_nan(alone.get(label, [])), _mean_or_nan(timeline.get(label, [])))
-            for label in {*alone, *timeline}}
+    return {label: (_mean_or_nan(alone.get(label, [])), _mean_or_nan(again.get(label, [])),
+                    _mean_or_nan(timeline.get(label, [])))
+            for label in {*alone, *again, *timeline}}
 
 
 def _mean_or_nan(values: Sequence[float]) -> float:
@@ -327,28 +361,34 @@ def _mean_or_nan(values: Sequence[float]) -> float:
 
 
 def adherence_tables(result: AdherenceResult) -> str:
-    """Markdown: per class, alone and in the timeline, with the takes; the grouped accuracies; the summary."""
+    """Markdown: per class, alone and in the timeline, regenerated takes, the takes; the grouped
+    accuracies; the summary."""
     alone, timeline = per_class(result.alone), per_class(result.timeline)
+    again = per_class(result.regenerated + result.regenerated_timeline)
     takes = takes_by_class(result)
     header = ("| action class | alone | mostly judged (alone) | in the timeline | mostly judged (timeline) "
-              "| takes cm (alone / timeline) |")
-    lines = [header, "| --- | --- | --- | --- | --- | --- |"]
+              "| regenerated | takes cm (seeds / regenerated alone / regenerated in timeline) |")
+    lines = [header, "| --- | --- | --- | --- | --- | --- | --- |"]
 
     def top(row):
         if not row:
             return "–"
         return ", ".join(f"{label} {count}" for label, count in list(row["predicted"].items())[:3])
 
+    def count(row):
+        return _accuracy(row["correct"], row["total"]) if row else "–"
+
     for label in CLASSES:
         a, t = alone.get(label), timeline.get(label)
         if a is None and t is None:
             continue
-        take_alone, take_timeline = takes.get(label, (float("nan"), float("nan")))
-        lines.append(f"| {label} | {_accuracy(a['correct'], a['total']) if a else '–'} | {top(a)} | "
-                     f"{_accuracy(t['correct'], t['total']) if t else '–'} | {top(t)} | "
-                     f"{_cm(take_alone)} / {_cm(take_timeline)} |")
+        seeds, regenerated, in_timeline = takes.get(label, (float("nan"),) * 3)
+        lines.append(f"| {label} | {count(a)} | {top(a)} | {count(t)} | {top(t)} | {count(again.get(label))} | "
+                     f"{_cm(seeds)} / {_cm(regenerated)} / {_cm(in_timeline)} |")
+    regenerated_all = result.regenerated + result.regenerated_timeline
     lines.append(f"| **all** | **{_accuracy(sum(j.correct for j in result.alone), len(result.alone))}** | | "
-                 f"**{_accuracy(sum(j.correct for j in result.timeline), len(result.timeline))}** | | |")
+                 f"**{_accuracy(sum(j.correct for j in result.timeline), len(result.timeline))}** | | "
+                 f"**{_accuracy(sum(j.correct for j in regenerated_all), len(regenerated_all))}** | |")
     ga, gt = _grouped(result.alone), _grouped(result.timeline)
     lines += ["", "| grouped | alone | in the timeline |", "| --- | --- | --- |"]
     for name in ga:
@@ -356,8 +396,12 @@ def adherence_tables(result: AdherenceResult) -> str:
     worst = [min((r["accuracy"] for r in table.values()), default=float("nan")) for table in (alone, timeline)]
     lines += ["", "| summary | alone | in the timeline |", "| --- | --- | --- |",
               f"| lowest class accuracy | {_pct(worst[0])} | {_pct(worst[1])} |",
-              f"| takes: mean distance of two seeds, same prompt and past (cm) | {_mean_cm(result.takes_alone_cm)} | "
-              f"{_mean_cm(result.takes_timeline_cm)} |"]
+              f"| takes: two seeds, same prompt and past (cm) | {_mean_cm(result.takes_alone_cm)} | |",
+              f"| takes: Regenerate (a new seed kept apart from the take there, cm) | "
+              f"{_mean_cm(result.takes_regenerated_cm)} | {_mean_cm(result.takes_timeline_cm)} |",
+              f"| regenerated takes doing what was asked | "
+              f"{_accuracy(sum(j.correct for j in result.regenerated), len(result.regenerated))} | "
+              f"{_accuracy(sum(j.correct for j in result.regenerated_timeline), len(result.regenerated_timeline))} |"]
     if result.timeline:
         lines.append(f"| timeline: segments, (kind before -> class) transitions covered | | "
                      f"{len(result.timeline)}, {result.transitions_covered}/{result.transitions_required} |")

@@ -23,6 +23,7 @@ import torch
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES
 from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, annealed_steps, sample_progressive
+from amd_core.diffusion.take_spread import TakeSpread
 from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.generation.foot_guidance import plant_feet
 from amd_core.generation.stance_lock import lock_segment_feet
@@ -45,7 +46,7 @@ from amd_core.text.encoder import TextEncoder
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
 SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
-                     "condition_noise", "plant_feet")
+                     "condition_noise", "plant_feet", "take_spread")
 
 
 class Generator:
@@ -70,6 +71,7 @@ class Generator:
         smoothing: float = 0.0,
         condition_noise: float = 0.0,
         plant_feet: float = 0.0,
+        take_spread: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -113,6 +115,11 @@ class Generator:
             raise InvalidInputError(f"plant_feet must lie in 0..1 (0 = off, 1 = no slip left), got {plant_feet!r}")
         # How much of a planted foot's slip comes out of the root's travel (amd_core.generation.foot_guidance).
         self.plant_feet = float(plant_feet)
+        if not (isinstance(take_spread, (int, float)) and 0.0 <= take_spread <= 4.0):
+            raise InvalidInputError(f"take_spread must lie in 0..4 (0 = off), got {take_spread!r}")
+        # How far (rms, normalised features) a regenerated take is kept from the segment's
+        # earlier takes while its motion is laid out (amd_core.diffusion.take_spread).
+        self.take_spread = float(take_spread)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -229,10 +236,13 @@ class Generator:
         inpaint: Inpaint | None = None,
         correction=None,
         sampling: SamplingChoice = SamplingChoice(),
+        away_from: Sequence[np.ndarray] = (),
     ) -> Iterator[Progress | np.ndarray]:
         """Progress per step, then the final features (F, 263) denormalised; `sampling` overrides
-        this generator's steps, guidance and sampler where it chooses them."""
+        this generator's steps, guidance and sampler where it chooses them; `away_from` holds
+        earlier takes (denormalised features) the layout is kept apart from."""
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
+        spread = self._spread(away_from, cond.frames)
         steps = self.steps if sampling.steps is None else sampling.steps
         guidance = self.guidance if sampling.guidance is None else sampling.guidance
         sampler = self.sampler if sampling.sampler is None else sampling.sampler
@@ -240,7 +250,7 @@ class Generator:
         for last in sample_progressive(
             self.model, cond, cond.frames, steps, guidance, sampler, generator,
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
-            condition_noise=self.condition_noise,
+            condition_noise=self.condition_noise, spread=spread,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -250,6 +260,13 @@ class Generator:
             yield Progress(segment_index, last.step, last.total, last.t,
                            lambda x0=last.x0: self._denormalised(x0[0]))
         yield self._denormalised(last.x0[0])
+
+    def _spread(self, takes: Sequence[np.ndarray], frames: int) -> TakeSpread | None:
+        if not takes or self.take_spread <= 0:
+            return None
+        normalised = [self.normalizer.normalize(torch.from_numpy(np.asarray(t, dtype=np.float32))).to(self.device)
+                      for t in takes]
+        return TakeSpread.from_takes(normalised, frames, self.take_spread)
 
     def generate_segment(
         self, request: SegmentRequest, previous: SegmentResult | None = None, index: int = 0,
@@ -276,7 +293,7 @@ class Generator:
         else:
             cond = self.condition(request.prompt, frames, previous, request.music)
             stream = self.sample_features(cond, request.seed, index, correction=correction,
-                                          sampling=request.sampling)
+                                          sampling=request.sampling, away_from=request.away_from)
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
@@ -358,8 +375,10 @@ class Generator:
         if correction is not None:  # the guidance plans the segment, not its prefix
             plan = correction
             correction = lambda x0: torch.cat([x0[:, :rows], plan(x0[:, rows:])], dim=1)  # noqa: E731
+        # Earlier takes are compared behind the same prefix (its rows are held, so they add nothing).
+        away = [np.concatenate([prefix, take], axis=0) for take in request.away_from]
         for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction,
-                                         sampling=request.sampling):
+                                         sampling=request.sampling, away_from=away):
             if isinstance(item, Progress):
                 yield item.then(lambda features: features[rows:])
             else:

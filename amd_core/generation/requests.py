@@ -16,6 +16,7 @@ import numpy as np
 from amd_core.errors import InvalidInputError
 from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.motion_format import (  # noqa: F401 - importable from here as before
+    FEATURE_DIM,
     MAX_FRAMES,
     MIN_FRAMES,
     MUSIC_DIM,
@@ -48,6 +49,9 @@ class SegmentRequest:
     path: tuple[tuple[float, float], ...] | None = None  # floor points the root should pass through
     # steps, guidance and sampler chosen for it; what it leaves at None is the generator's own
     sampling: SamplingChoice = SamplingChoice()
+    # features (F_k, 263) of the segment's earlier takes: a regenerated take is kept apart from
+    # them while its motion is laid out (the generator's `take_spread`), so it is no copy
+    away_from: tuple[np.ndarray, ...] = field(default=(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.music is not None:
@@ -80,6 +84,15 @@ class SegmentRequest:
             raise InvalidInputError(f"a segment's mark must be an amd_core.stage.Mark, got {self.mark!r}")
         if not isinstance(self.sampling, SamplingChoice):
             raise InvalidInputError(f"a segment's sampling must be a SamplingChoice, got {self.sampling!r}")
+        takes = []
+        for take in self.away_from:
+            take = np.asarray(take, dtype=np.float32)
+            if take.ndim != 2 or take.shape[1] != FEATURE_DIM or len(take) < 1 or not np.isfinite(take).all():
+                raise InvalidInputError(
+                    f"a take to keep apart from must be finite features of shape (frames, {FEATURE_DIM}), "
+                    f"got {take.shape}; pass the segment's takes' features")
+            takes.append(take)
+        object.__setattr__(self, "away_from", tuple(takes))
         if self.path is not None:
             points = np.asarray(self.path, dtype=np.float64)
             if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2 or not np.isfinite(points).all():

@@ -59,11 +59,23 @@ def request_for(segment: Segment, seed: int | None = None, music: np.ndarray | N
                 project: SamplingChoice = SamplingChoice(), beats: tuple[int, ...] | None = None) -> SegmentRequest:
     """What the generator is asked for segment `segment`: its prompt, length, seed, music, its
     end mark and floor path (a path of one point is not a path yet: it is left out), and its
-    sampling (its own over the `project`'s; the model's own where neither chooses)."""
+    sampling (its own over the `project`'s; the model's own where neither chooses).
+
+    A new seed asks for a new take: it is kept apart from the segment's takes of the same
+    prompt (`takes_to_differ_from`). The segment's own seed reproduces its take, so it is not.
+    """
+    new_take = seed is not None and seed != segment.seed
     return SegmentRequest(segment.prompt, segment.frames if music is None else None,
                           segment.seed if seed is None else seed, music=music,
                           beats=beats if music is not None else None,
-                          mark=segment.mark, path=segment_path(segment), sampling=segment.sampling.over(project))
+                          mark=segment.mark, path=segment_path(segment), sampling=segment.sampling.over(project),
+                          away_from=takes_to_differ_from(segment) if new_take else ())
+
+
+def takes_to_differ_from(segment: Segment) -> tuple[np.ndarray, ...]:
+    """The features of the segment's takes a new take of its prompt should not copy: those
+    made from the same prompt (a take of another prompt is no copy to avoid)."""
+    return tuple(take.features for take in segment.takes if take.prompt == segment.prompt)
 
 
 def segment_path(segment: Segment) -> tuple[tuple[float, float], ...] | None:

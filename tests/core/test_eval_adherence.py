@@ -87,12 +87,15 @@ def test_takes_are_told_apart_by_class_so_a_copied_gesture_is_not_hidden_by_vari
     alone = [Judgement(prompt, label, label, seed, None)
              for prompt, label in (("a stroll", "walk"), ("a hello", "wave_right_hand")) for seed in range(3)]
     timeline = [Judgement("a stroll", "walk", "walk", 0, None), Judgement("a hello", "wave_right_hand", "walk", 1, None)]
+    regenerated = [Judgement("a stroll", "walk", "walk", 7, None), Judgement("a hello", "wave_right_hand", "other", 7, None)]
     result = AdherenceResult(settings, alone, timeline, takes_alone_cm=[12.0, 14.0, 13.0, 2.0, 1.0, 3.0],
-                             takes_timeline_cm=[11.0, 4.0])
+                             takes_timeline_cm=[11.0, 4.0], regenerated=regenerated, takes_regenerated_cm=[15.0, 9.0])
     takes = takes_by_class(result)
-    assert takes["walk"] == pytest.approx((13.0, 11.0)) and takes["wave_right_hand"] == pytest.approx((2.0, 4.0))
+    assert takes["walk"] == pytest.approx((13.0, 15.0, 11.0))
+    assert takes["wave_right_hand"] == pytest.approx((2.0, 9.0, 4.0))
     row = next(line for line in adherence_tables(result).splitlines() if line.startswith("| wave_right_hand |"))
-    assert row.endswith("| 2.0 / 4.0 |")
+    # a regenerated take that stopped waving counts against it, beside its distance
+    assert row.endswith("| 0/1 (0%) | 2.0 / 9.0 / 4.0 |")
 
 
 def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, one_torch_thread):
@@ -106,6 +109,8 @@ def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, 
     saved = json.loads(out.read_text())
     assert len(saved["alone"]) == sum(len(v) for v in load_prompts().values())
     assert len(saved["timeline"]) == 6 and len(saved["takes_timeline_cm"]) == 6
+    assert len(saved["regenerated"]) == len(saved["alone"]) and len(saved["regenerated_timeline"]) == 6
+    assert "takes: Regenerate" in text
     assert saved["info"]["steps"] == 2
     with pytest.raises(SystemExit, match="NAME=VALUE"):
         _bench().generator_options(["no_such_option=1"])

@@ -171,3 +171,17 @@ def test_the_in_between_is_in_the_generate_menu_and_the_block_menu(make_studio, 
     assert action in window.timeline_view.context_actions
     menus = [a.menu() for a in window.menuBar().actions() if a.menu() is not None]
     assert any(action in menu.actions() for menu in menus)
+
+
+def test_a_new_seed_asks_for_a_take_kept_apart_from_the_segments_takes_of_that_prompt_and_its_own_seed_does_not():
+    timeline = Timeline()
+    timeline.add("a person stands", frames=40, seed=3)
+    timeline.add_take(0, still_take(3))
+    timeline.add_take(0, still_take(4, offset=0.1))
+    other_prompt = still_take(5, offset=0.2)
+    timeline.add_take(0, Take(features=other_prompt.features, seed=5, prompt="a person bows"))
+    again = plan_generation(timeline, [0], {0: 99}).steps[0].request
+    assert again.seed == 99 and len(again.away_from) == 2      # both takes of "a person stands"
+    np.testing.assert_array_equal(again.away_from[1], timeline[0].takes[1].features)
+    refresh = plan_generation(timeline, [0]).steps[0].request  # the same seed: reproduce, do not spread
+    assert refresh.away_from == ()
