@@ -21,7 +21,11 @@ integrated, ric placed around it), in units of 0.25 m/s. foot_skate scores the v
 the decoder never reads; the feet a user sees come from the root and ric channels, and
 those can drift while the velocity channels read zero. At weight 0.5 (3,200 steps from the
 default) it cut the model's own sliding from 22% to 15% of planted frames but slowed travel:
-runs were judged walks, adherence 88% -> 69%; the default model does not use it.
+runs were judged walks, adherence 88% -> 69%; the default model does not use it. Gated to
+t < 200 at weight 1.0 (900 steps from the default) it stopped travel altogether: walks of
+every direction stood in place. It matches the predicted feet to the *real* contact frames,
+so a stride a few frames out of phase is punished as sliding, and a motion that barely moves
+is the cheapest answer; a term on the model's own contact labels is the likelier fix.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
