@@ -40,8 +40,8 @@ from torch import nn
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES, GuidedDenoiser
 from amd_core.diffusion.schedule import GaussianSchedule
-from amd_core.errors import InvalidInputError
 from amd_core.diffusion.take_spread import TakeSpread
+from amd_core.errors import InvalidInputError
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
 
@@ -137,7 +137,7 @@ class _Plan:
     known_values: torch.Tensor | None  # (B, F, C) float32
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
     condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
-    spread: "TakeSpread | None" = None  # earlier takes to keep the layout apart from
+    spread: TakeSpread | None = None  # earlier takes to keep the layout apart from
 
 
 # Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding

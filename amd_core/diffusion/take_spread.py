@@ -38,10 +38,11 @@ MAX_REFERENCES = 8  # the most recent takes kept apart from; older ones cost tim
 
 @dataclass(frozen=True)
 class TakeSpread:
-    """Earlier takes (K, F, 263) in normalised features, with `valid` (K, F) marking their frames."""
+    """Earlier takes (K, F, 263) in normalised features; `mask` (K, F, 263) is 1 on the body
+    channels of the frames each take has (the entries compared and pushed)."""
 
     references: torch.Tensor
-    valid: torch.Tensor
+    mask: torch.Tensor
     separation: float = DEFAULT_SEPARATION
     above: float = SPREAD_ABOVE
 
@@ -60,14 +61,14 @@ class TakeSpread:
             return None
         channels = takes[0].shape[-1]
         references = torch.zeros(len(takes), frames, channels, dtype=torch.float32, device=takes[0].device)
-        valid = torch.zeros(len(takes), frames, dtype=torch.bool, device=takes[0].device)
+        mask = torch.zeros_like(references)
         for k, take in enumerate(takes):
             if take.ndim != 2 or take.shape[-1] != channels:
                 raise InvalidInputError(f"earlier takes must all be (frames, {channels}) features, got {tuple(take.shape)}")
             rows = min(frames, take.shape[0])
             references[k, :rows] = take[:rows].float()
-            valid[k, :rows] = True
-        return cls(references, valid, float(separation), float(above))
+            mask[k, :rows, BODY_CHANNELS] = 1.0
+        return cls(references, mask, float(separation), float(above))
 
     def applies_at(self, share: float) -> bool:
         """Whether the step at schedule share t/T is one that keeps takes apart."""
@@ -78,11 +79,8 @@ class TakeSpread:
         if x0.shape[0] != 1 or x0.shape[1] != self.references.shape[1]:
             raise InvalidInputError(
                 f"take spread is set up for one motion of {self.references.shape[1]} frames, got {tuple(x0.shape)}")
-        body = torch.zeros_like(self.references)
-        body[..., BODY_CHANNELS] = 1.0
-        mask = body * self.valid[..., None]
-        offsets = (x0 - self.references) * mask                       # (K, F, C)
-        counted = mask.sum(dim=(1, 2)).clamp_min(1.0)
+        offsets = (x0 - self.references) * self.mask                  # (K, F, C)
+        counted = self.mask.sum(dim=(1, 2)).clamp_min(1.0)
         distances = (offsets.pow(2).sum(dim=(1, 2)) / counted).sqrt()  # (K,) rms
         nearest = int(distances.argmin())
         distance = float(distances[nearest])

@@ -345,15 +345,19 @@ def takes_by_class(result: AdherenceResult) -> dict[str, tuple[float, float, flo
     if pairs:
         for index, judged in enumerate(result.alone[::result.settings.seeds]):
             alone.setdefault(judged.expected, []).extend(result.takes_alone_cm[index * pairs:(index + 1) * pairs])
-    again: dict[str, list[float]] = {}
-    for judged, take in zip(result.regenerated, result.takes_regenerated_cm):
-        again.setdefault(judged.expected, []).append(take)
-    timeline: dict[str, list[float]] = {}
-    for judged, take in zip(result.timeline, result.takes_timeline_cm):
-        timeline.setdefault(judged.expected, []).append(take)
+    again = _takes_of_class(result.regenerated, result.takes_regenerated_cm)
+    timeline = _takes_of_class(result.timeline, result.takes_timeline_cm)
     return {label: (_mean_or_nan(alone.get(label, [])), _mean_or_nan(again.get(label, [])),
                     _mean_or_nan(timeline.get(label, [])))
             for label in {*alone, *again, *timeline}}
+
+
+def _takes_of_class(judged: Sequence[Judgement], takes: Sequence[float]) -> dict[str, list[float]]:
+    """One take distance per judged segment, grouped by the class it was asked for."""
+    grouped: dict[str, list[float]] = {}
+    for judgement, take in zip(judged, takes):
+        grouped.setdefault(judgement.expected, []).append(take)
+    return grouped
 
 
 def _mean_or_nan(values: Sequence[float]) -> float:

@@ -23,7 +23,7 @@ import torch
 
 from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE, GUIDANCE_MODES
 from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, annealed_steps, sample_progressive
-from amd_core.diffusion.take_spread import TakeSpread
+from amd_core.diffusion.take_spread import MAX_REFERENCES, TakeSpread
 from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.generation.foot_guidance import plant_feet
 from amd_core.generation.stance_lock import lock_segment_feet
@@ -188,11 +188,13 @@ class Generator:
             )
         return self.duration_predictor.predict(self.embed([prompt])[0], max_frames=self.max_frames)
 
+    def _normalised(self, rows: np.ndarray) -> torch.Tensor:
+        """Denormalised feature rows (F, 263) as the model's normalised tensor on its device."""
+        return self.normalizer.normalize(torch.from_numpy(np.asarray(rows, dtype=np.float32))).to(self.device)
+
     def _past(self, previous: SegmentResult, rows: np.ndarray | None = None) -> torch.Tensor:
         """The previous segment's last P frames (or the given rows), normalised, (1, P', 263) with P' <= P."""
-        tail = previous.features[-self.past_frames :] if rows is None else rows
-        tail = np.asarray(tail, dtype=np.float32)
-        return self.normalizer.normalize(torch.from_numpy(tail)).to(self.device)[None]
+        return self._normalised(previous.features[-self.past_frames :] if rows is None else rows)[None]
 
     def condition(self, prompt: str, frames: int, previous: SegmentResult | None,
                   music: np.ndarray | None = None, past_rows: np.ndarray | None = None) -> DenoiserCondition:
@@ -264,9 +266,8 @@ class Generator:
     def _spread(self, takes: Sequence[np.ndarray], frames: int) -> TakeSpread | None:
         if not takes or self.take_spread <= 0:
             return None
-        normalised = [self.normalizer.normalize(torch.from_numpy(np.asarray(t, dtype=np.float32))).to(self.device)
-                      for t in takes]
-        return TakeSpread.from_takes(normalised, frames, self.take_spread)
+        recent = [self._normalised(take) for take in takes[-MAX_REFERENCES:]]
+        return TakeSpread.from_takes(recent, frames, self.take_spread)
 
     def generate_segment(
         self, request: SegmentRequest, previous: SegmentResult | None = None, index: int = 0,
@@ -369,7 +370,7 @@ class Generator:
             music = np.concatenate([np.repeat(music[:1], rows, axis=0), music], axis=0)
         cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past)
         values = torch.zeros(1, frames + rows, self.model.config.feature_dim, device=self.device)
-        values[0, :rows] = self.normalizer.normalize(torch.from_numpy(np.asarray(prefix, dtype=np.float32))).to(self.device)
+        values[0, :rows] = self._normalised(prefix)
         mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)
         mask[0, :rows] = True
         if correction is not None:  # the guidance plans the segment, not its prefix
