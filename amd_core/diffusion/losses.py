@@ -26,6 +26,12 @@ t < 200 at weight 1.0 (900 steps from the default) it stopped travel altogether:
 every direction stood in place. It matches the predicted feet to the *real* contact frames,
 so a stride a few frames out of phase is punished as sliding, and a motion that barely moves
 is the cheapest answer; a term on the model's own contact labels is the likelier fix.
+That is foot_stance, also off by default: the decoded horizontal speed of each foot joint
+beyond a creep of 0.125 m/s, squared in units of 0.25 m/s, weighted by the contact the
+*prediction itself* gives that foot (its label, denormalised, clamped to 0..1, and detached:
+the contact channel learns only from the paper's foot term, so the model cannot dodge this
+term by calling every foot airborne). A stride in its own phase is never punished; only a
+foot the model says is planted and still moves.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
@@ -47,7 +53,8 @@ from amd_core.motion_format import FEATURE_DIM, FPS
 from amd_core.rotations import qinv, qrot
 from amd_core.skeleton import FOOT_JOINTS
 
-LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide")
+LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide", "foot_stance")
+_GATES = ("foot_slide_below_t", "foot_stance_below_t")
 
 
 @dataclass(frozen=True)
@@ -61,28 +68,31 @@ class LossWeights:
     foot: float = 1.0
     foot_skate: float = 0.0
     foot_slide: float = 0.0
-    # foot_slide only on samples noised to a timestep below this: from a noisier one the
-    # contact timing is a guess, and matching guessed foot velocities teaches slower travel.
+    foot_stance: float = 0.0
+    # foot_slide / foot_stance only on samples noised to a timestep below these: from a noisier
+    # one the contact timing is a guess, and matching guessed foot velocities teaches slower travel.
     foot_slide_below_t: int = 1000
+    foot_stance_below_t: int = 1000
 
     def __post_init__(self) -> None:
         for name in LOSS_TERMS:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or value < 0:
                 raise InvalidInputError(f"LossWeights.{name} must be a number >= 0, got {value!r}")
-        if not isinstance(self.foot_slide_below_t, int) or not 1 <= self.foot_slide_below_t <= 1000:
-            raise InvalidInputError(
-                f"LossWeights.foot_slide_below_t must be a whole timestep in 1..1000, got {self.foot_slide_below_t!r}")
+        for gate in _GATES:
+            value = getattr(self, gate)
+            if not isinstance(value, int) or not 1 <= value <= 1000:
+                raise InvalidInputError(f"LossWeights.{gate} must be a whole timestep in 1..1000, got {value!r}")
 
     def to_dict(self) -> dict[str, float]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "LossWeights":
-        unknown = sorted(set(data) - set(LOSS_TERMS) - {"foot_slide_below_t"})
+        unknown = sorted(set(data) - set(LOSS_TERMS) - set(_GATES))
         if unknown:
             raise InvalidInputError(
-                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and foot_slide_below_t)")
+                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)})")
         return cls(**dict(data))
 
 
@@ -157,13 +167,34 @@ def foot_slide(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, s
     return (error.pow(2).sum(-1) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
+# A planted foot of real capture still creeps (thresholded contacts); below this it is not sliding.
+_STANCE_CREEP = 0.5  # in units of 0.25 m/s: 0.125 m/s
+
+
+def foot_stance(pred: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics,
+                samples: torch.Tensor | None = None) -> torch.Tensor:
+    """Squared decoded foot speed beyond a creep, where the prediction's own contact says planted.
+
+    `samples` (B,) weighs each motion of the batch (default: all 1).
+    """
+    speed = torch.linalg.vector_norm(_decoded_foot_steps(pred, stats), dim=-1)  # (B, F-1, 4)
+    part = FeatureLayout.foot_contact
+    contact = (pred[:, :-1, part].detach().float() * stats.std[part] + stats.mean[part]).clamp(0.0, 1.0)
+    contact = contact * (weight[:, :-1] * weight[:, 1:])[..., None]
+    if samples is not None:
+        contact = contact * samples.float()[:, None, None]
+    excess = torch.relu(speed - _STANCE_CREEP)
+    return (excess.pow(2) * contact).sum() / contact.sum().clamp_min(1.0)
+
+
 def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
                       weights: LossWeights = LossWeights(),
                       stats: FeatureStatistics | None = None,
                       t: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 (and foot_skate / foot_slide, with `stats`) and their weighted total, over valid frames only.
+    """The named terms of Eq. 8-12 (and foot_skate / foot_slide / foot_stance, with `stats`) and their weighted total, over valid frames only.
 
-    `t` (B,), the timesteps the predictions were made from, gates foot_slide (`foot_slide_below_t`).
+    `t` (B,), the timesteps the predictions were made from, gates foot_slide and foot_stance
+    (`foot_slide_below_t`, `foot_stance_below_t`).
     """
     if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
         raise InvalidInputError(
@@ -181,14 +212,17 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                        + _masked_mse(pred, target, weight, layout.local_vel)),
         "foot": _masked_mse(pred, target, weight, layout.foot_contact),
     }
-    if (weights.foot_skate > 0 or weights.foot_slide > 0) and stats is None:
-        raise InvalidInputError("the foot_skate and foot_slide terms need the feature statistics (Mean/Std): pass stats")
+    if (weights.foot_skate > 0 or weights.foot_slide > 0 or weights.foot_stance > 0) and stats is None:
+        raise InvalidInputError("the foot_skate, foot_slide and foot_stance terms need the feature statistics (Mean/Std): pass stats")
     if stats is not None:
         terms["foot_skate"] = foot_skate(pred, target, weight, stats)
         # Decoding costs a little: only when it counts.
         if weights.foot_slide > 0:
             samples = None if t is None else t < weights.foot_slide_below_t
             terms["foot_slide"] = foot_slide(pred, target, weight, stats, samples)
+        if weights.foot_stance > 0:
+            samples = None if t is None else t < weights.foot_stance_below_t
+            terms["foot_stance"] = foot_stance(pred, weight, stats, samples)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 

@@ -312,6 +312,46 @@ def test_foot_slide_scores_feet_that_drift_in_the_decoded_motion():
     assert float(motion_loss_terms(creeping, target, mask, weights, stats)["foot_slide"]) == 0.0
 
 
+def test_foot_stance_scores_feet_the_prediction_itself_calls_planted():
+    """foot_stance reads the prediction's own contacts, not the real motion's: a stride out of
+    the real motion's phase is not punished, a foot the prediction plants and still moves is,
+    and calling a foot airborne cannot lower it through the contact channel (detached)."""
+    from amd_core.diffusion.losses import FeatureStatistics, LossWeights, motion_loss_terms
+    from amd_core.features import FeatureLayout
+
+    stats = FeatureStatistics(torch.zeros(263), torch.ones(263))
+    target = torch.zeros(1, 12, 263)
+    mask = torch.ones(1, 12, dtype=torch.bool)
+    weights = LossWeights(foot_stance=1.0)
+    moving = torch.zeros(1, 12, 263)
+    moving[..., FeatureLayout.root_lin_vel.start] = 0.025  # 0.5 m/s: every foot moves with the root
+    # the real motion plants every foot, the prediction says all feet are in the air: no penalty
+    target[..., FeatureLayout.foot_contact] = 1.0
+    assert float(motion_loss_terms(moving, target, mask, weights, stats)["foot_stance"]) == 0.0
+    # the prediction plants its feet and moves them: (2 - 0.5 creep)^2 in units of 0.25 m/s
+    planted = moving.clone()
+    planted[..., FeatureLayout.foot_contact] = 1.0
+    target[..., FeatureLayout.foot_contact] = 0.0
+    assert float(motion_loss_terms(planted, target, mask, weights, stats)["foot_stance"]) == pytest.approx(2.25, rel=1e-4)
+    # a planted foot creeping slower than 0.125 m/s is not sliding
+    creeping = planted.clone()
+    creeping[..., FeatureLayout.root_lin_vel.start] = 0.005  # 0.1 m/s
+    assert float(motion_loss_terms(creeping, target, mask, weights, stats)["foot_stance"]) == 0.0
+    # the gradient moves the motion, never the contact labels
+    pred = planted.clone().requires_grad_(True)
+    motion_loss_terms(pred, target, mask, weights, stats)["foot_stance"].backward()
+    assert float(pred.grad[..., FeatureLayout.foot_contact].abs().sum()) == 0.0
+    assert float(pred.grad[..., FeatureLayout.root_lin_vel.start].abs().sum()) > 0.0
+    # gated to predictions made from little noise
+    gated = LossWeights(foot_stance=1.0, foot_stance_below_t=300)
+    assert float(motion_loss_terms(planted, target, mask, gated, stats, torch.tensor([600]))["foot_stance"]) == 0.0
+    assert float(motion_loss_terms(planted, target, mask, gated, stats, torch.tensor([100]))["foot_stance"]) == pytest.approx(2.25, rel=1e-4)
+    with pytest.raises(InvalidInputError, match="foot_stance_below_t"):
+        LossWeights(foot_stance_below_t=1001)
+    with pytest.raises(InvalidInputError, match="feature statistics"):
+        motion_loss_terms(planted, target, mask, weights)
+
+
 def test_foot_slide_measures_the_feet_the_decoder_draws():
     """The loss decodes only the feet, row pair by row pair: the same steps as decoding the whole motion."""
     from amd_core.diffusion.losses import FeatureStatistics, _decoded_foot_steps
