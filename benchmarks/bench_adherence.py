@@ -1,7 +1,8 @@
 """Prompt adherence of a checkpoint, judged by the kinematic probe: alone and in a long timeline.
 
     .venv/bin/python benchmarks/bench_adherence.py [--model NAME|PATH] [--steps N] [--guidance W]
-        [--sampler amd|ddim] [--seeds K] [--frames 120] [--segments 40] [--only alone|timeline]
+        [--sampler amd|ddim] [--seeds K] [--frames 120] [--segments 40] [--timelines 1]
+        [--only alone|timeline]
         [--option NAME=VALUE ...] [--json FILE] [--threads 1]
 
 Generates every prompt of `amd_core/evaluation/adherence_prompts.json` (paraphrases written
@@ -65,6 +66,8 @@ def main(argv=None) -> int:
     parser.add_argument("--frames", type=int, default=120,
                         help="frames per segment, 20 fps (default 120; 0: the duration predictor's)")
     parser.add_argument("--segments", type=int, default=40, help="segments of the timeline (default 40)")
+    parser.add_argument("--timelines", type=int, default=1,
+                        help="timelines, each ordered and seeded differently (default 1; 3 give 6+ segments a class)")
     parser.add_argument("--only", action="append", choices=("alone", "timeline"), help="run only this part")
     parser.add_argument("--prompts", type=Path, help="a prompts file like adherence_prompts.json")
     parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
@@ -81,6 +84,7 @@ def main(argv=None) -> int:
     generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance,
                                           sampler=args.sampler, **options)
     settings = AdherenceSettings(frames=args.frames or None, seeds=args.seeds, timeline_segments=args.segments,
+                                 timelines=args.timelines,
                                  seed=args.seed, parts=tuple(args.only or ("alone", "timeline")))
     prompts = load_prompts(args.prompts)
     started = time.perf_counter()
@@ -91,7 +95,7 @@ def main(argv=None) -> int:
           f"{generator.sampler}, guidance {generator.guidance}"
           + "".join(f", {k}={getattr(generator, k)}" for k in ("guidance_mode", "eta", "seam") if hasattr(generator, k))
           + f"; {sum(len(v) for v in prompts.values())} prompts x {args.seeds} seeds alone, "
-          f"{args.segments}-segment timeline; {settings.frames or 'predicted'} frames a segment; {seconds:.0f} s\n")
+          f"{args.timelines} x {args.segments}-segment timeline; {settings.frames or 'predicted'} frames a segment; {seconds:.0f} s\n")
     print(adherence_tables(result))
     if args.json is not None:
         payload = result.to_dict()

@@ -62,6 +62,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--adherence-seeds", type=int, default=3, help="seeds per adherence prompt alone (default 3)")
     parser.add_argument("--adherence-segments", type=int, default=40,
                         help="segments of the adherence timeline (default 40)")
+    parser.add_argument("--adherence-timelines", type=int, default=1,
+                        help="adherence timelines, each ordered and seeded differently (default 1)")
     parser.add_argument("--adherence-frames", type=int, default=120,
                         help="frames per adherence segment (default 120; 0: the duration predictor's)")
     parser.add_argument("--adherence-prompts", type=Path,
@@ -120,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
         compound=CompoundSettings(repeats=args.compound_repeats, pairs=args.compound_pairs, seed=args.seed,
                                   sampling=sampling),
         adherence=AdherenceSettings(frames=args.adherence_frames or None, seeds=args.adherence_seeds,
-                                    timeline_segments=args.adherence_segments, seed=args.seed),
+                                    timeline_segments=args.adherence_segments,
+                                    timelines=args.adherence_timelines, seed=args.seed),
         adherence_prompts=args.adherence_prompts,
         parts=parts,
         limit=args.limit,

@@ -11,7 +11,9 @@ caption of the training data) names one action class of the kinematic probe
   alone      each prompt generated as a first segment with `seeds` seeds;
   timeline   one long timeline (`timeline_segments` segments) ordered so that every class
              follows every other kind of action (travel, hand, bow), each segment judged in
-             its own frame where the one before left off (`timeline_order`).
+             its own frame where the one before left off (`timeline_order`); `timelines`
+             of them, each with its own order, seeds and turn of the paraphrases, since one
+             timeline holds only two or three segments of most classes.
 
 "Takes" measures how far two takes of the same prompt and past lie apart: the mean joint
 distance between the two motions, frame by frame, after moving each frame's pelvis onto the
@@ -70,15 +72,16 @@ class AdherenceSettings:
     frames: int | None = 120          # feature rows per segment (None: the duration predictor's)
     seeds: int = 3                    # seeds per prompt when generated alone
     timeline_segments: int = 40
+    timelines: int = 1                # timelines, each ordered and seeded differently
     timeline_takes: bool = True       # a regenerated take of every timeline segment (for the takes measure)
     regenerated: bool = True          # alone, a regenerated take of every prompt's first seed
     seed: int = 0
     parts: tuple[str, ...] = ("alone", "timeline")
 
     def __post_init__(self) -> None:
-        if self.seeds < 1 or self.timeline_segments < 2:
-            raise InvalidInputError(f"adherence needs seeds >= 1 and timeline_segments >= 2, got {self.seeds} and "
-                                    f"{self.timeline_segments}")
+        if self.seeds < 1 or self.timeline_segments < 2 or self.timelines < 1:
+            raise InvalidInputError(f"adherence needs seeds >= 1, timeline_segments >= 2 and timelines >= 1, got "
+                                    f"{self.seeds}, {self.timeline_segments} and {self.timelines}")
         unknown = set(self.parts) - {"alone", "timeline"}
         if unknown:
             raise InvalidInputError(f"unknown adherence parts {sorted(unknown)}; choose alone and/or timeline")
@@ -237,7 +240,6 @@ def evaluate_adherence(
     """Generate and judge the prompts alone and in one long timeline (see the module docstring)."""
     from amd_core.features import features_to_joints
     from amd_core.generation.requests import SegmentRequest
-    from amd_core.generation.stitching import stitch
 
     settings = settings or AdherenceSettings()
     thresholds = thresholds or THRESHOLDS
@@ -270,35 +272,52 @@ def evaluate_adherence(
                     + ", ".join(j.predicted for j in alone[-settings.seeds:]))
     required = covered = 0
     if "timeline" in settings.parts:
-        order = timeline_order(list(prompts), settings.timeline_segments, seed=settings.seed)
-        required = len(required_transitions(list(prompts)))
-        covered = len(covered_transitions(order) & required_transitions(list(prompts)))
-        next_prompt = {label: 0 for label in prompts}
-        results = []
-        for index, label in enumerate(order):
-            prompt = prompts[label][next_prompt[label] % len(prompts[label])]
-            next_prompt[label] += 1
-            seed = settings.seed + index
-            previous = results[-1] if results else None
-            results.append(_finish(generator, SegmentRequest(prompt, settings.frames, seed), previous, index))
-            if settings.timeline_takes:
-                # Regenerate selected on this segment: a new seed, the same past, kept apart from its take.
-                take = results[-1]
-                other = _finish(generator, SegmentRequest(prompt, take.frames, seed + REGENERATE_SEED,
-                                                          away_from=(take.features,)), previous, index)
-                joints = features_to_joints(other.features)
-                takes_timeline.append(take_distance_cm(features_to_joints(take.features), joints))
-                regenerated_timeline.append(_judge(prompt, label, other.seed, joints, thresholds))
-        stitched = stitch(results)
-        for index, (label, result) in enumerate(zip(order, results)):
-            joints = stitched.joints[stitched.segment_of_frame == index]
-            timeline.append(_judge(result.prompt, label, result.seed, joints, thresholds))
-            say(f"timeline {index + 1}/{len(order)} [{label}] {result.prompt!r}: {timeline[-1].predicted}")
+        next_prompt = {label: 0 for label in prompts}  # carried over, so each timeline takes the next paraphrases
+        for run in range(settings.timelines):
+            run_required, run_covered = _judge_timeline(
+                generator, prompts, settings, thresholds, run, next_prompt, timeline, takes_timeline,
+                regenerated_timeline, say)
+            required, covered = run_required, min(covered, run_covered) if run else run_covered
     info = {"steps": getattr(generator, "steps", None), "guidance": getattr(generator, "guidance", None),
             "sampler": getattr(generator, "sampler", None), "prompts": sum(len(v) for v in prompts.values()),
             "thresholds": thresholds.to_dict()}
     return AdherenceResult(settings, alone, timeline, takes_alone, takes_timeline, required, covered, info,
                            regenerated, regenerated_timeline, takes_regenerated)
+
+
+def _judge_timeline(generator, prompts, settings: AdherenceSettings, thresholds: Thresholds, run: int,
+                    next_prompt: dict[str, int], timeline: list, takes_timeline: list, regenerated_timeline: list,
+                    say) -> tuple[int, int]:
+    """One timeline (the `run`-th): its judgements and takes appended; (transitions required, covered)."""
+    from amd_core.features import features_to_joints
+    from amd_core.generation.requests import SegmentRequest
+    from amd_core.generation.stitching import stitch
+
+    first_seed = settings.seed + run * settings.timeline_segments
+    order = timeline_order(list(prompts), settings.timeline_segments, seed=settings.seed + run)
+    required = len(required_transitions(list(prompts)))
+    covered = len(covered_transitions(order) & required_transitions(list(prompts)))
+    results = []
+    for index, label in enumerate(order):
+        prompt = prompts[label][next_prompt[label] % len(prompts[label])]
+        next_prompt[label] += 1
+        seed = first_seed + index
+        previous = results[-1] if results else None
+        results.append(_finish(generator, SegmentRequest(prompt, settings.frames, seed), previous, index))
+        if settings.timeline_takes:
+            # Regenerate selected on this segment: a new seed, the same past, kept apart from its take.
+            take = results[-1]
+            other = _finish(generator, SegmentRequest(prompt, take.frames, seed + REGENERATE_SEED,
+                                                      away_from=(take.features,)), previous, index)
+            joints = features_to_joints(other.features)
+            takes_timeline.append(take_distance_cm(features_to_joints(take.features), joints))
+            regenerated_timeline.append(_judge(prompt, label, other.seed, joints, thresholds))
+    stitched = stitch(results)
+    for index, (label, result) in enumerate(zip(order, results)):
+        joints = stitched.joints[stitched.segment_of_frame == index]
+        timeline.append(_judge(result.prompt, label, result.seed, joints, thresholds))
+        say(f"timeline {run + 1}, {index + 1}/{len(order)} [{label}] {result.prompt!r}: {timeline[-1].predicted}")
+    return required, covered
 
 
 # -- tables ---------------------------------------------------------------------------------------
@@ -322,9 +341,12 @@ def adherence_summary(result: AdherenceResult) -> str:
     if result.alone:
         parts.append(f"each of the {info.get('prompts', '?')} prompts alone with {s.seeds} seed(s)")
     if result.timeline:
-        parts.append(f"one {len(result.timeline)}-segment timeline in which every class follows every other kind "
+        runs = s.timelines if len(result.timeline) == s.timelines * s.timeline_segments else 1
+        each = len(result.timeline) // runs
+        timelines = f"one {each}-segment timeline" if runs == 1 else f"{runs} timelines of {each} segments (each ordered and seeded apart)"
+        parts.append(f"{timelines} in which every class follows every other kind "
                      f"of action ({result.transitions_covered} of the {result.transitions_required} "
-                     "kind-to-class transitions)")
+                     f"kind-to-class transitions{' in each' if runs > 1 else ''})")
     return (f"Paraphrased prompts (`amd_core/evaluation/adherence_prompts.json`, none a training caption), "
             f"{' and '.join(parts)}; every segment {frames}, sampled with {info.get('steps')} steps of "
             f"`{info.get('sampler')}`, guidance {info.get('guidance')}. Each segment is judged by the kinematic "

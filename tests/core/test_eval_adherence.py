@@ -124,11 +124,14 @@ def test_amd_eval_runs_the_adherence_part_into_its_report_without_a_dataset(tmp_
                                                "bow": ["a woman gives a courteous bow"],
                                                "wave_right_hand": ["a person waves hello using the right hand"]}}))
     code = amd(["eval", "--only", "adherence", "--steps", "2", "--adherence-seeds", "2", "--adherence-segments", "7",
-                "--adherence-prompts", str(prompts), "--report", str(tmp_path / "report")])
+                "--adherence-timelines", "2", "--adherence-prompts", str(prompts), "--report", str(tmp_path / "report")])
     assert code == 0
     assert "| wave_right_hand |" in capsys.readouterr().out
     text = (tmp_path / "report" / "README.md").read_text()
     assert "## Prompt adherence" in text and "| action class | alone |" in text and "takes:" in text
     saved = json.loads((tmp_path / "report" / "results.json").read_text())
-    assert len(saved["adherence"]["alone"]) == 6 and len(saved["adherence"]["timeline"]) == 7
+    assert len(saved["adherence"]["alone"]) == 6 and len(saved["adherence"]["timeline"]) == 14
+    # two timelines, so each class is judged more than once or twice: each seeded apart
+    assert sorted(j["seed"] for j in saved["adherence"]["timeline"]) == list(range(14))
+    assert "2 timelines of 7 segments" in text
     assert saved["adherence"]["transitions_covered"] == saved["adherence"]["transitions_required"] == 6
