@@ -99,7 +99,14 @@ def main(argv=None) -> int:
     print(adherence_tables(result))
     if args.json is not None:
         payload = result.to_dict()
-        payload["info"].update(model=checkpoint.name, model_step=checkpoint.config.step, seconds=round(seconds, 1))
+        # The hash and the overrides let `amd eval --adherence-results` check that these are the
+        # checkpoint's own settings before it puts them in a report.
+        overrides = {k: v for k, v in (("steps", args.steps), ("guidance", args.guidance), ("sampler", args.sampler),
+                                        ("prompts", args.prompts and str(args.prompts)))
+                     if v is not None}
+        payload["info"].update(model=checkpoint.name, model_hash=checkpoint.content_hash,
+                               model_step=checkpoint.config.step, seconds=round(seconds, 1),
+                               overrides=overrides | dict(options))
         args.json.write_text(json.dumps(payload, indent=1) + "\n", encoding="utf-8")
     return 0
 

@@ -68,6 +68,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="frames per adherence segment (default 120; 0: the duration predictor's)")
     parser.add_argument("--adherence-prompts", type=Path,
                         help="prompts file like amd_core/evaluation/adherence_prompts.json (default: that one)")
+    parser.add_argument("--adherence-results", type=Path,
+                        help="results of benchmarks/bench_adherence.py --json for this model at its own settings: "
+                             "reported instead of generating the adherence part again")
     parser.add_argument("--music-dances", type=int, default=60, help="dances of the music part (default 60)")
     parser.add_argument("--songs", type=Path,
                         help="folder of the real validation songs (scripts/fetch_validation_songs.py): "
@@ -125,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
                                     timeline_segments=args.adherence_segments,
                                     timelines=args.adherence_timelines, seed=args.seed),
         adherence_prompts=args.adherence_prompts,
+        adherence_results=args.adherence_results,
         parts=parts,
         limit=args.limit,
     )

@@ -159,6 +159,11 @@ class Judgement:
         return {"prompt": self.prompt, "expected": self.expected, "predicted": self.predicted, "seed": self.seed,
                 "measurements": self.measurements.to_dict()}
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "Judgement":
+        return cls(data["prompt"], data["expected"], data["predicted"], int(data["seed"]),
+                   Measurements.from_dict(data["measurements"]))
+
 
 @dataclass(frozen=True)
 class AdherenceResult:
@@ -184,6 +189,35 @@ class AdherenceResult:
                 "regenerated_by_class": per_class(self.regenerated + self.regenerated_timeline),
                 "takes_regenerated_cm": self.takes_regenerated_cm,
                 "transitions_required": self.transitions_required, "transitions_covered": self.transitions_covered}
+
+
+def load_adherence_results(path: str | Path, model_hash: str) -> AdherenceResult:
+    """The results `benchmarks/bench_adherence.py --json` saved, checked to be of the model
+    with `model_hash` at its own sampling settings (a report shows what the studio does)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        info = data["info"]
+        settings = data["settings"]
+        result = AdherenceResult(
+            AdherenceSettings(**(settings | {"parts": tuple(settings["parts"])})),
+            [Judgement.from_dict(j) for j in data["alone"]], [Judgement.from_dict(j) for j in data["timeline"]],
+            list(data["takes_alone_cm"]), list(data["takes_timeline_cm"]), int(data["transitions_required"]),
+            int(data["transitions_covered"]), dict(info), [Judgement.from_dict(j) for j in data["regenerated"]],
+            [Judgement.from_dict(j) for j in data["regenerated_timeline"]], list(data["takes_regenerated_cm"]))
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise InvalidInputError(
+            f"{path} is not a readable adherence result ({type(error).__name__}: {error}); write one with "
+            "`benchmarks/bench_adherence.py --json FILE`") from None
+    if info.get("model_hash") != model_hash:
+        raise InvalidInputError(
+            f"{path} holds the adherence of another model (content hash {str(info.get('model_hash'))[:12]}, "
+            f"this one {model_hash[:12]}): run the benchmark again on this model")
+    if info.get("overrides"):
+        raise InvalidInputError(
+            f"{path} was generated with settings other than the checkpoint's ({info['overrides']}): a report "
+            "shows the model at its own settings; run the benchmark without them")
+    return result
 
 
 def per_class(judged: Sequence[Judgement]) -> dict[str, dict]:

@@ -42,6 +42,8 @@ class EvaluationPlan:
     compound: CompoundSettings = field(default_factory=CompoundSettings)
     adherence: AdherenceSettings = field(default_factory=AdherenceSettings)
     adherence_prompts: Path | None = None   # None: the package's adherence_prompts.json
+    # Results bench_adherence.py saved for this model at its own settings, instead of generating again.
+    adherence_results: Path | None = None
     parts: tuple[str, ...] = PARTS
     limit: int | None = None          # at most this many test clips (a quick look)
 
@@ -127,7 +129,12 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
             notes.append("The checkpoint has no duration predictor of its own; only the cross-validation is reported.")
         elif not test_clips:
             notes.append("The test split has no clip of 40 frames or more to score the checkpoint's duration predictor on.")
-    if "adherence" in plan.parts:
+    if "adherence" in plan.parts and plan.adherence_results is not None:
+        from amd_core.evaluation.adherence import load_adherence_results
+
+        adherence = load_adherence_results(plan.adherence_results, checkpoint.content_hash)
+        say(f"adherence: read from {_shown_path(plan.adherence_results)}")
+    elif "adherence" in plan.parts:
         import torch
 
         from amd_core.evaluation.adherence import evaluate_adherence, load_prompts

@@ -133,6 +133,10 @@ class Measurements:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "Measurements":
+        return cls(**{f.name: data[f.name] for f in fields(cls)})
+
 
 SWING_AMPLITUDE = 0.05    # metres a wrist must travel sideways between two reversals
 HELD_SECONDS = 0.5        # a hand height counts when held at least this long

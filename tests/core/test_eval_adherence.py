@@ -24,6 +24,7 @@ from amd_core.evaluation.adherence import (
     takes_by_class,
     timeline_order,
 )
+from amd_core.errors import InvalidInputError
 from amd_core.evaluation.probe import CLASSES, kind_of
 
 REPO = Path(__file__).resolve().parents[2]
@@ -112,6 +113,7 @@ def test_the_benchmark_runs_end_to_end_with_the_shipped_model(tmp_path, capsys, 
     assert len(saved["regenerated"]) == len(saved["alone"]) and len(saved["regenerated_timeline"]) == 6
     assert "takes: Regenerate" in text
     assert saved["info"]["steps"] == 2
+    _saved_results_reach_a_report_only_for_their_own_model(out, saved, text)
     with pytest.raises(SystemExit, match="NAME=VALUE"):
         _bench().generator_options(["no_such_option=1"])
 
@@ -135,3 +137,24 @@ def test_amd_eval_runs_the_adherence_part_into_its_report_without_a_dataset(tmp_
     assert sorted(j["seed"] for j in saved["adherence"]["timeline"]) == list(range(14))
     assert "2 timelines of 7 segments" in text
     assert saved["adherence"]["transitions_covered"] == saved["adherence"]["transitions_required"] == 6
+
+
+def _saved_results_reach_a_report_only_for_their_own_model(out, saved, printed):
+    """`amd eval --adherence-results` reads the benchmark's file back as it was, and refuses one
+    of another model or of settings other than the checkpoint's."""
+    from amd_core.checkpoint import load_checkpoint
+    from amd_core.evaluation.adherence import load_adherence_results
+
+    own_hash = load_checkpoint("default", load_text_encoder=False).content_hash
+    assert saved["info"]["model_hash"] == own_hash
+    with pytest.raises(InvalidInputError, match="settings other than the checkpoint's.*steps"):
+        load_adherence_results(out, own_hash)  # it was made with --steps 2
+    saved["info"]["overrides"] = {}
+    out.write_text(json.dumps(saved))
+    result = load_adherence_results(out, own_hash)
+    assert adherence_tables(result) in printed  # the same tables, read back
+    with pytest.raises(InvalidInputError, match="another model"):
+        load_adherence_results(out, "0" * 64)
+    out.write_text("{not json")
+    with pytest.raises(InvalidInputError, match="bench_adherence.py --json"):
+        load_adherence_results(out, own_hash)
