@@ -73,23 +73,29 @@ class LossWeights:
     # one the contact timing is a guess, and matching guessed foot velocities teaches slower travel.
     foot_slide_below_t: int = 1000
     foot_stance_below_t: int = 1000
+    # False: foot_stance reaches only the joint channels, never the root's travel, so a planted
+    # foot can be kept still only by the legs striding with the root, not by slowing the root.
+    foot_stance_moves_root: bool = True
 
     def __post_init__(self) -> None:
         for name in LOSS_TERMS:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or value < 0:
                 raise InvalidInputError(f"LossWeights.{name} must be a number >= 0, got {value!r}")
+        if not isinstance(self.foot_stance_moves_root, bool):
+            raise InvalidInputError(
+                f"LossWeights.foot_stance_moves_root must be true or false, got {self.foot_stance_moves_root!r}")
         for gate in _GATES:
             value = getattr(self, gate)
             if not isinstance(value, int) or not 1 <= value <= 1000:
                 raise InvalidInputError(f"LossWeights.{gate} must be a whole timestep in 1..1000, got {value!r}")
 
-    def to_dict(self) -> dict[str, float]:
+    def to_dict(self) -> dict[str, float | bool]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "LossWeights":
-        unknown = sorted(set(data) - set(LOSS_TERMS) - set(_GATES))
+        unknown = sorted(set(data) - set(LOSS_TERMS) - set(_GATES) - {"foot_stance_moves_root"})
         if unknown:
             raise InvalidInputError(
                 f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)})")
@@ -172,12 +178,14 @@ _STANCE_CREEP = 0.5  # in units of 0.25 m/s: 0.125 m/s
 
 
 def foot_stance(pred: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics,
-                samples: torch.Tensor | None = None) -> torch.Tensor:
+                samples: torch.Tensor | None = None, moves_root: bool = True) -> torch.Tensor:
     """Squared decoded foot speed beyond a creep, where the prediction's own contact says planted.
 
-    `samples` (B,) weighs each motion of the batch (default: all 1).
+    `samples` (B,) weighs each motion of the batch (default: all 1). With `moves_root` False
+    the root channels are held as predicted (no gradient): only the joints can answer.
     """
-    speed = torch.linalg.vector_norm(_decoded_foot_steps(pred, stats), dim=-1)  # (B, F-1, 4)
+    decoded = pred if moves_root else torch.cat([pred[..., :4].detach(), pred[..., 4:]], dim=-1)
+    speed = torch.linalg.vector_norm(_decoded_foot_steps(decoded, stats), dim=-1)  # (B, F-1, 4)
     part = FeatureLayout.foot_contact
     contact = (pred[:, :-1, part].detach().float() * stats.std[part] + stats.mean[part]).clamp(0.0, 1.0)
     contact = contact * (weight[:, :-1] * weight[:, 1:])[..., None]
@@ -222,7 +230,7 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
             terms["foot_slide"] = foot_slide(pred, target, weight, stats, samples)
         if weights.foot_stance > 0:
             samples = None if t is None else t < weights.foot_stance_below_t
-            terms["foot_stance"] = foot_stance(pred, weight, stats, samples)
+            terms["foot_stance"] = foot_stance(pred, weight, stats, samples, weights.foot_stance_moves_root)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 

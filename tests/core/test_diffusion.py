@@ -342,6 +342,17 @@ def test_foot_stance_scores_feet_the_prediction_itself_calls_planted():
     motion_loss_terms(pred, target, mask, weights, stats)["foot_stance"].backward()
     assert float(pred.grad[..., FeatureLayout.foot_contact].abs().sum()) == 0.0
     assert float(pred.grad[..., FeatureLayout.root_lin_vel.start].abs().sum()) > 0.0
+    # held off the root, only the joints can keep a planted foot still
+    pred = planted.clone()
+    pred[..., FeatureLayout.ric] = 0.05  # feet off the root's spot, so their channels steer the step
+    pred.requires_grad_(True)
+    legs_only = LossWeights(foot_stance=1.0, foot_stance_moves_root=False)
+    motion_loss_terms(pred, target, mask, legs_only, stats)["foot_stance"].backward()
+    assert float(pred.grad[..., :4].abs().sum()) == 0.0
+    assert float(pred.grad[..., FeatureLayout.ric].abs().sum()) > 0.0
+    with pytest.raises(InvalidInputError, match="foot_stance_moves_root"):
+        LossWeights(foot_stance_moves_root=1)
+    assert LossWeights.from_dict({"foot_stance_moves_root": False}).foot_stance_moves_root is False
     # gated to predictions made from little noise
     gated = LossWeights(foot_stance=1.0, foot_stance_below_t=300)
     assert float(motion_loss_terms(planted, target, mask, gated, stats, torch.tensor([600]))["foot_stance"]) == 0.0
