@@ -31,7 +31,13 @@ beyond a creep of 0.125 m/s, squared in units of 0.25 m/s, weighted by the conta
 *prediction itself* gives that foot (its label, denormalised, clamped to 0..1, and detached:
 the contact channel learns only from the paper's foot term, so the model cannot dodge this
 term by calling every foot airborne). A stride in its own phase is never punished; only a
-foot the model says is planted and still moves.
+foot the model says is planted and still moves. At weight 0.1 below t = 500 (700 steps from
+the default) it smoothed the seams (peak seam jerk 0.96x the real transitions' with the
+model's own feet) and cut its own sliding from 22.4% to 17.5%, but travel slowed once more:
+runs 1/12, walks bearing right 0/12, backward walks 4/12. Every term on the decoded feet so
+far can be met by slowing the root, since the root's travel moves all four feet at once;
+`foot_stance_moves_root` False keeps its gradient off the root channels, so only the legs
+can answer.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
