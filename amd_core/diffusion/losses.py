@@ -101,10 +101,10 @@ class LossWeights:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "LossWeights":
-        unknown = sorted(set(data) - set(LOSS_TERMS) - set(_GATES) - {"foot_stance_moves_root"})
+        unknown = sorted(set(data) - {f.name for f in dataclasses.fields(cls)})
         if unknown:
             raise InvalidInputError(
-                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)})")
+                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)}, foot_stance_moves_root)")
         return cls(**dict(data))
 
 

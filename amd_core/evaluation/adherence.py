@@ -190,25 +190,30 @@ class AdherenceResult:
                 "takes_regenerated_cm": self.takes_regenerated_cm,
                 "transitions_required": self.transitions_required, "transitions_covered": self.transitions_covered}
 
+    @classmethod
+    def from_dict(cls, data: dict) -> "AdherenceResult":
+        """What `to_dict` wrote (its per-class summaries are derived, so not read back)."""
+        settings = data["settings"]
+        judged = {name: [Judgement.from_dict(j) for j in data[name]]
+                  for name in ("alone", "timeline", "regenerated", "regenerated_timeline")}
+        return cls(AdherenceSettings(**(settings | {"parts": tuple(settings["parts"])})),
+                   takes_alone_cm=list(data["takes_alone_cm"]), takes_timeline_cm=list(data["takes_timeline_cm"]),
+                   takes_regenerated_cm=list(data["takes_regenerated_cm"]),
+                   transitions_required=int(data["transitions_required"]),
+                   transitions_covered=int(data["transitions_covered"]), info=dict(data["info"]), **judged)
+
 
 def load_adherence_results(path: str | Path, model_hash: str) -> AdherenceResult:
     """The results `benchmarks/bench_adherence.py --json` saved, checked to be of the model
     with `model_hash` at its own sampling settings (a report shows what the studio does)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        info = data["info"]
-        settings = data["settings"]
-        result = AdherenceResult(
-            AdherenceSettings(**(settings | {"parts": tuple(settings["parts"])})),
-            [Judgement.from_dict(j) for j in data["alone"]], [Judgement.from_dict(j) for j in data["timeline"]],
-            list(data["takes_alone_cm"]), list(data["takes_timeline_cm"]), int(data["transitions_required"]),
-            int(data["transitions_covered"]), dict(info), [Judgement.from_dict(j) for j in data["regenerated"]],
-            [Judgement.from_dict(j) for j in data["regenerated_timeline"]], list(data["takes_regenerated_cm"]))
+        result = AdherenceResult.from_dict(json.loads(path.read_text(encoding="utf-8")))
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise InvalidInputError(
             f"{path} is not a readable adherence result ({type(error).__name__}: {error}); write one with "
             "`benchmarks/bench_adherence.py --json FILE`") from None
+    info = result.info
     if info.get("model_hash") != model_hash:
         raise InvalidInputError(
             f"{path} holds the adherence of another model (content hash {str(info.get('model_hash'))[:12]}, "
@@ -306,12 +311,15 @@ def evaluate_adherence(
                     + ", ".join(j.predicted for j in alone[-settings.seeds:]))
     required = covered = 0
     if "timeline" in settings.parts:
+        required = len(required_transitions(list(prompts)))
         next_prompt = {label: 0 for label in prompts}  # carried over, so each timeline takes the next paraphrases
-        for run in range(settings.timelines):
-            run_required, run_covered = _judge_timeline(
-                generator, prompts, settings, thresholds, run, next_prompt, timeline, takes_timeline,
-                regenerated_timeline, say)
-            required, covered = run_required, min(covered, run_covered) if run else run_covered
+        runs = [_judge_timeline(generator, prompts, settings, thresholds, run, next_prompt, say)
+                for run in range(settings.timelines)]
+        covered = min(run.covered for run in runs)  # what every timeline covers
+        for run in runs:
+            timeline += run.judged
+            takes_timeline += run.takes
+            regenerated_timeline += run.regenerated
     info = {"steps": getattr(generator, "steps", None), "guidance": getattr(generator, "guidance", None),
             "sampler": getattr(generator, "sampler", None), "prompts": sum(len(v) for v in prompts.values()),
             "thresholds": thresholds.to_dict()}
@@ -319,19 +327,25 @@ def evaluate_adherence(
                            regenerated, regenerated_timeline, takes_regenerated)
 
 
+@dataclass(frozen=True)
+class _TimelineRun:
+    judged: list[Judgement]
+    takes: list[float]              # one regenerated take's distance per segment
+    regenerated: list[Judgement]
+    covered: int                    # (kind before -> class) transitions its order covers
+
+
 def _judge_timeline(generator, prompts, settings: AdherenceSettings, thresholds: Thresholds, run: int,
-                    next_prompt: dict[str, int], timeline: list, takes_timeline: list, regenerated_timeline: list,
-                    say) -> tuple[int, int]:
-    """One timeline (the `run`-th): its judgements and takes appended; (transitions required, covered)."""
+                    next_prompt: dict[str, int], say) -> _TimelineRun:
+    """The `run`-th timeline, generated, regenerated segment by segment and judged."""
     from amd_core.features import features_to_joints
     from amd_core.generation.requests import SegmentRequest
     from amd_core.generation.stitching import stitch
 
     first_seed = settings.seed + run * settings.timeline_segments
     order = timeline_order(list(prompts), settings.timeline_segments, seed=settings.seed + run)
-    required = len(required_transitions(list(prompts)))
     covered = len(covered_transitions(order) & required_transitions(list(prompts)))
-    results = []
+    results, timeline, takes_timeline, regenerated_timeline = [], [], [], []
     for index, label in enumerate(order):
         prompt = prompts[label][next_prompt[label] % len(prompts[label])]
         next_prompt[label] += 1
@@ -351,7 +365,7 @@ def _judge_timeline(generator, prompts, settings: AdherenceSettings, thresholds:
         joints = stitched.joints[stitched.segment_of_frame == index]
         timeline.append(_judge(result.prompt, label, result.seed, joints, thresholds))
         say(f"timeline {run + 1}, {index + 1}/{len(order)} [{label}] {result.prompt!r}: {timeline[-1].predicted}")
-    return required, covered
+    return _TimelineRun(timeline, takes_timeline, regenerated_timeline, covered)
 
 
 # -- tables ---------------------------------------------------------------------------------------
@@ -375,7 +389,7 @@ def adherence_summary(result: AdherenceResult) -> str:
     if result.alone:
         parts.append(f"each of the {info.get('prompts', '?')} prompts alone with {s.seeds} seed(s)")
     if result.timeline:
-        runs = s.timelines if len(result.timeline) == s.timelines * s.timeline_segments else 1
+        runs = s.timelines
         each = len(result.timeline) // runs
         timelines = f"one {each}-segment timeline" if runs == 1 else f"{runs} timelines of {each} segments (each ordered and seeded apart)"
         parts.append(f"{timelines} in which every class follows every other kind "
