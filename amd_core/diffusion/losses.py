@@ -37,7 +37,14 @@ model's own feet) and cut its own sliding from 22.4% to 17.5%, but travel slowed
 runs 1/12, walks bearing right 0/12, backward walks 4/12. Every term on the decoded feet so
 far can be met by slowing the root, since the root's travel moves all four feet at once;
 `foot_stance_moves_root` False keeps its gradient off the root channels, so only the legs
-can answer.
+can answer. Held off the root (200-400 steps from the default) the term fell on the training
+predictions (0.69 against 1.14 at t = 50-200) while sampled walks slid more (min foot speed
+0.11 -> 0.22 m/s): legs taught to counter a root they cannot change.
+That is what pace is for, also off by default: the clip's mean root velocity (its facing-frame
+planar travel, averaged over the valid frames) against the real motion's, squared in units of
+0.25 m/s. The paper's velocity term scores each frame, and trades a slower root for quieter
+feet; pace holds the clip's travel and leaves the root free to surge and settle within the
+stride, so a foot term beside it can be met only by legs that stride with the root.
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
@@ -59,7 +66,8 @@ from amd_core.motion_format import FEATURE_DIM, FPS
 from amd_core.rotations import qinv, qrot
 from amd_core.skeleton import FOOT_JOINTS
 
-LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide", "foot_stance")
+LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide", "foot_stance",
+              "pace")
 _GATES = ("foot_slide_below_t", "foot_stance_below_t")
 
 
@@ -75,6 +83,7 @@ class LossWeights:
     foot_skate: float = 0.0
     foot_slide: float = 0.0
     foot_stance: float = 0.0
+    pace: float = 0.0
     # foot_slide / foot_stance only on samples noised to a timestep below these: from a noisier
     # one the contact timing is a guess, and matching guessed foot velocities teaches slower travel.
     foot_slide_below_t: int = 1000
@@ -201,11 +210,25 @@ def foot_stance(pred: torch.Tensor, weight: torch.Tensor, stats: FeatureStatisti
     return (excess.pow(2) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
+def pace(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
+    """Squared error of each clip's mean planar root velocity (facing frame), in units of 0.25 m/s."""
+    part = FeatureLayout.root_lin_vel
+    frames = weight.sum(dim=1).clamp_min(1.0)[:, None]  # (B, 1)
+
+    def travel(rows: torch.Tensor) -> torch.Tensor:
+        velocity = rows[..., part].float() * stats.std[part] + stats.mean[part]  # metres per frame
+        return (velocity * weight[..., None]).sum(dim=1) / frames * (FPS / _SLIDE_SPEED_UNIT)
+
+    clips = (weight.sum(dim=1) > 0).float()
+    error = (travel(pred) - travel(target)).pow(2).sum(-1)
+    return (error * clips).sum() / clips.sum().clamp_min(1.0)
+
+
 def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
                       weights: LossWeights = LossWeights(),
                       stats: FeatureStatistics | None = None,
                       t: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 (and foot_skate / foot_slide / foot_stance, with `stats`) and their weighted total, over valid frames only.
+    """The named terms of Eq. 8-12 (and foot_skate / foot_slide / foot_stance / pace, with `stats`) and their weighted total, over valid frames only.
 
     `t` (B,), the timesteps the predictions were made from, gates foot_slide and foot_stance
     (`foot_slide_below_t`, `foot_stance_below_t`).
@@ -226,8 +249,8 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                        + _masked_mse(pred, target, weight, layout.local_vel)),
         "foot": _masked_mse(pred, target, weight, layout.foot_contact),
     }
-    if (weights.foot_skate > 0 or weights.foot_slide > 0 or weights.foot_stance > 0) and stats is None:
-        raise InvalidInputError("the foot_skate, foot_slide and foot_stance terms need the feature statistics (Mean/Std): pass stats")
+    if (weights.foot_skate > 0 or weights.foot_slide > 0 or weights.foot_stance > 0 or weights.pace > 0) and stats is None:
+        raise InvalidInputError("the foot_skate, foot_slide, foot_stance and pace terms need the feature statistics (Mean/Std): pass stats")
     if stats is not None:
         terms["foot_skate"] = foot_skate(pred, target, weight, stats)
         # Decoding costs a little: only when it counts.
@@ -237,6 +260,8 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
         if weights.foot_stance > 0:
             samples = None if t is None else t < weights.foot_stance_below_t
             terms["foot_stance"] = foot_stance(pred, weight, stats, samples, weights.foot_stance_moves_root)
+        if weights.pace > 0:
+            terms["pace"] = pace(pred, target, weight, stats)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 

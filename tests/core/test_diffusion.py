@@ -363,6 +363,39 @@ def test_foot_stance_scores_feet_the_prediction_itself_calls_planted():
         motion_loss_terms(planted, target, mask, weights)
 
 
+def test_pace_holds_a_clips_travel_but_not_its_frame_by_frame_surge():
+    """pace scores the clip's mean root velocity: a root that travels as far with a surging
+    stride costs nothing, a slower one does, in units of 0.25 m/s; only the root's travel
+    channels receive its gradient."""
+    from amd_core.diffusion.losses import FeatureStatistics, LossWeights, motion_loss_terms
+    from amd_core.features import FeatureLayout
+
+    stats = FeatureStatistics(torch.zeros(263), torch.ones(263))
+    forward = FeatureLayout.root_lin_vel.start + 1
+    target = torch.zeros(1, 12, 263)
+    target[..., forward] = 0.05  # 1 m/s
+    mask = torch.ones(1, 12, dtype=torch.bool)
+    weights = LossWeights(pace=1.0)
+    surging = target.clone()
+    surging[0, ::2, forward], surging[0, 1::2, forward] = 0.08, 0.02  # the same travel, uneven per frame
+    assert float(motion_loss_terms(surging, target, mask, weights, stats)["pace"]) == pytest.approx(0.0, abs=1e-9)
+    slower = target.clone()
+    slower[..., forward] = 0.025  # 0.5 m/s: 2 units of 0.25 m/s short
+    assert float(motion_loss_terms(slower, target, mask, weights, stats)["pace"]) == pytest.approx(4.0, rel=1e-4)
+    # padded frames do not count toward the clip's travel
+    padded = mask.clone()
+    padded[0, 6:] = False
+    late = target.clone()
+    late[0, 6:, forward] = 0.0
+    assert float(motion_loss_terms(late, target, padded, weights, stats)["pace"]) == pytest.approx(0.0, abs=1e-9)
+    pred = slower.clone().requires_grad_(True)
+    motion_loss_terms(pred, target, mask, weights, stats)["pace"].backward()
+    touched = pred.grad.abs().sum(dim=(0, 1)).nonzero().flatten().tolist()
+    assert set(touched) <= set(range(FeatureLayout.root_lin_vel.start, FeatureLayout.root_lin_vel.stop))
+    with pytest.raises(InvalidInputError, match="pace"):
+        motion_loss_terms(slower, target, mask, weights)
+
+
 def test_foot_slide_measures_the_feet_the_decoder_draws():
     """The loss decodes only the feet, row pair by row pair: the same steps as decoding the whole motion."""
     from amd_core.diffusion.losses import FeatureStatistics, _decoded_foot_steps
