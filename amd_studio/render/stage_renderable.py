@@ -18,6 +18,7 @@ from amd_core.errors import AmdError
 from amd_core.stage import Stage, smooth_path
 
 from .geometry import path_ribbon
+from .vertex_stream import VertexStream
 from .programs import ProgramLibrary, set_uniform, write_matrix
 
 EDGE_HALF_WIDTH = 0.018  # metres: the stage's side and back edges
@@ -203,12 +204,9 @@ class StageRenderable:
     """Holds one `StageScene`; `set_scene` stores it, `render` uploads it when it changed."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary):
-        self._ctx = ctx
         self._program = programs.get("stage")
-        self._buffer: moderngl.Buffer | None = None
-        self._vao: moderngl.VertexArray | None = None
+        self._vertices = VertexStream(ctx, self._program, ("3f 4f", "in_vertex", "in_color"), reserve_bytes=28 * 3)
         self._pending: np.ndarray | None = None
-        self._vertex_count = 0
         self.scene: StageScene | None = None
 
     def set_scene(self, scene: StageScene | None) -> None:
@@ -219,33 +217,13 @@ class StageRenderable:
 
     def render(self, view_proj: np.ndarray, floor: float) -> None:
         if self._pending is not None:
-            self._upload(self._pending)
+            self._vertices.upload(self._pending)
             self._pending = None
-        if self._vertex_count < 3:
+        if self._vertices.count < 3:
             return
         write_matrix(self._program, "u_view_proj", view_proj)
         set_uniform(self._program, "u_floor", float(floor))
-        self._vao.render(moderngl.TRIANGLES, vertices=self._vertex_count)
-
-    def _upload(self, vertices: np.ndarray) -> None:
-        data = np.ascontiguousarray(vertices, np.float32).tobytes()
-        if self._buffer is None or self._buffer.size < max(len(data), 1):
-            self._release_gl()
-            self._buffer = self._ctx.buffer(reserve=max(len(data), 28 * 3), dynamic=True)
-            self._vao = self._ctx.vertex_array(
-                self._program, [(self._buffer, "3f 4f", "in_vertex", "in_color")]
-            )
-        if data:
-            self._buffer.write(data)
-        self._vertex_count = len(vertices)
-
-    def _release_gl(self) -> None:
-        if self._vao is not None:
-            self._vao.release()
-        if self._buffer is not None:
-            self._buffer.release()
-        self._vao = self._buffer = None
+        self._vertices.render(moderngl.TRIANGLES)
 
     def release(self) -> None:
-        self._release_gl()
-        self._vertex_count = 0
+        self._vertices.release()
