@@ -7,7 +7,8 @@ mode (paper, keep_past) it generates the same timeline of prompts and prints, ov
 the peak jerk in the 10 frames either side (m/s^3, mean and worst), its ratio to the peak jerk
 of real seams (consecutive windows of one capture in the dataset's test split), the largest
 single-frame foot step at the seams against the 99th percentile inside the segments (a pop a
-person sees), and the share of contact frames whose foot slides faster than 0.25 m/s.
+person sees), the share of contact frames whose foot slides faster than 0.25 m/s, and the share
+of foot-joint frames the model labels planted (so fewer contacts cannot pass for less sliding).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from amd_core.generation.requests import SegmentRequest, SegmentResult  # noqa: 
 from amd_core.generation.seams import SEAM_METHODS  # noqa: E402
 from amd_core.generation.stitching import stitch  # noqa: E402
 from amd_core.skeleton import FOOT_JOINTS  # noqa: E402
+from bench_adherence import generator_options  # noqa: E402
 
 PROMPTS = (
     "a person walks forward", "a person waves the right hand", "a person walks backward",
@@ -82,6 +84,7 @@ def measure(results: list[SegmentResult]) -> dict[str, float]:
         "peak_jerk": float(peaks.mean()), "worst_jerk": float(peaks.max()), "middle_jerk": float(middles.mean()),
         "foot_pop": float(steps[near].max()), "foot_p99_inside": float(np.percentile(steps[~near], 99)),
         "sliding": sliding_share(joints, motion.features[:, 259:263]),
+        "planted": float((motion.features[:-1, 259:263] > 0.5).mean()),
     }
 
 
@@ -100,8 +103,11 @@ def main() -> int:
     parser.add_argument("--modes", nargs="+", default=list(GUIDANCE_MODES), choices=GUIDANCE_MODES)
     parser.add_argument("--plant-feet", nargs="+", type=float, default=[None], metavar="SHARE",
                         help="planted-foot slip taken out of the root's travel, one row per value (default: the model's)")
+    parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                        help="another Generator keyword for every row (repeatable), e.g. stance_hold=1")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
+    options = generator_options(args.option)
     torch.set_num_threads(args.threads)
 
     real = real_peak_jerk(args.data)
@@ -110,15 +116,16 @@ def main() -> int:
     checkpoint = load_checkpoint(args.model)
     prompts = [PROMPTS[i % len(PROMPTS)] for i in range(args.segments)]
     print(f"model {checkpoint.name} ({checkpoint.content_hash[:8]}), {args.segments} segments x {args.frames} frames, "
-          f"{args.steps} steps, sampler {args.sampler or 'the model default'}, {args.seeds} timeline(s) per row")
+          f"{args.steps} steps, sampler {args.sampler or 'the model default'}, {args.seeds} timeline(s) per row"
+          + (f", options {' '.join(args.option)}" if args.option else ""))
     header = (f"{'seam':<12} {'guidance':<10} {'feet':>5} {'peak jerk':>10} {'x real':>7} {'worst':>7} "
-              f"{'mid-segment':>11} {'foot pop cm':>12} {'p99 inside':>11} {'sliding':>8} {'s/segment':>10}")
+              f"{'mid-segment':>11} {'foot pop cm':>12} {'p99 inside':>11} {'sliding':>8} {'planted':>8} {'s/segment':>10}")
     print(header)
     print("-" * len(header))
     for method, mode, feet in ((m, g, f) for m in args.methods for g in args.modes for f in args.plant_feet):
         generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance, seam=method,
                                               guidance_mode=mode, sampler=args.sampler, eta=args.eta,
-                                              plant_feet=feet, dtype=preferred_dtype("cpu"))
+                                              plant_feet=feet, dtype=preferred_dtype("cpu"), **options)
         rows, started = [], time.perf_counter()
         for seed in range(args.seeds):
             requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
@@ -128,7 +135,7 @@ def main() -> int:
         mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
         print(f"{method:<12} {mode:<10} {generator.plant_feet:>5.2f} {mean['peak_jerk']:>10.0f} {mean['peak_jerk'] / real.mean():>7.2f} "
               f"{max(r['worst_jerk'] for r in rows):>7.0f} {mean['middle_jerk']:>11.0f} {100 * mean['foot_pop']:>12.1f} "
-              f"{100 * mean['foot_p99_inside']:>11.1f} {100 * mean['sliding']:>7.1f}% {seconds:>10.2f}")
+              f"{100 * mean['foot_p99_inside']:>11.1f} {100 * mean['sliding']:>7.1f}% {100 * mean['planted']:>7.1f}% {seconds:>10.2f}")
     return 0
 
 

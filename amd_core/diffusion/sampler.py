@@ -15,6 +15,8 @@ A `correction` (x0 -> x0) edits every estimate before it is re-noised: guidance 
 trajectory toward a mark (`amd_core.generation.marks`) steers the whole motion that way.
 A `spread` (`amd_core.diffusion.take_spread.TakeSpread`) keeps the noisiest steps' estimates
 apart from earlier takes, so a regenerated take is not a copy of the one before.
+A `hold` (`amd_core.generation.stance_hold.StanceHold`) holds the planted feet of the estimates
+still; DDIM then steps on from the held estimate with the network's own noise estimate.
 Inpainting (`Inpaint(mask, values)`): known entries are held at their values in every x0
 estimate and re-noised to the current timestep in the noisy motion, so the output keeps them
 exactly (the Fill baseline of Sec. 4.3 refills a window with the rest held fixed).
@@ -138,6 +140,7 @@ class _Plan:
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
     condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
     spread: TakeSpread | None = None  # earlier takes to keep the layout apart from
+    hold: object | None = None  # StanceHold: applies_at(t/T), apply(x0)
 
 
 # Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding
@@ -199,6 +202,7 @@ def sample_progressive(
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
     condition_noise: float = 0.0,
     spread: TakeSpread | None = None,
+    hold=None,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
@@ -233,7 +237,7 @@ def sample_progressive(
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
                  generator, known, known_values, correction, effective_condition_noise(condition_noise, steps),
-                 spread)
+                 spread, hold)
     return _loop(plan, noise.to(torch.float32))
 
 
@@ -263,10 +267,14 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
                 x0 = plan.correction(x0) * valid
             if plan.spread is not None and plan.spread.applies_at(t / plan.schedule.num_timesteps):
                 x0 = plan.spread.apply(x0) * valid
+            drawn = x0
+            if plan.hold is not None and plan.hold.applies_at(t / plan.schedule.num_timesteps):
+                x0 = plan.hold.apply(x0) * valid
             if plan.known is not None:
                 x0 = torch.where(plan.known, plan.known_values, x0)
+                drawn = torch.where(plan.known, plan.known_values, drawn)
             if t_next is not None:
-                x = _next_state(plan, x, x0, t, t_next)
+                x = _next_state(plan, x, x0, t, t_next, drawn)
         # A normal tensor (not an inference tensor) so the consumer may edit it in place.
         yield SampleStep(index + 1, total, t, x0.clone())
 
@@ -275,14 +283,19 @@ def _randn(like: torch.Tensor, generator: torch.Generator | None) -> torch.Tenso
     return torch.randn(like.shape, generator=generator, device=like.device, dtype=like.dtype)
 
 
-def _next_state(plan: _Plan, x_t: torch.Tensor, x0: torch.Tensor, t: int, t_next: int) -> torch.Tensor:
-    """The noisy motion at `t_next` from the estimate x0 at `t`, known entries re-imposed."""
+def _next_state(plan: _Plan, x_t: torch.Tensor, x0: torch.Tensor, t: int, t_next: int,
+                drawn: torch.Tensor | None = None) -> torch.Tensor:
+    """The noisy motion at `t_next` from the estimate x0 at `t`, known entries re-imposed.
+
+    DDIM's noise estimate comes from `drawn` (default x0): the estimate before the stance hold,
+    so the hold's edit is carried into the next state instead of being subtracted back out.
+    """
     ab, ab_next = (float(plan.schedule.alphas_cumprod[i]) for i in (t, t_next))
     if plan.sampler == "amd":
         # Re-diffuse the estimate straight to the next timestep (paper Eq. 7).
         x_next = ab_next ** 0.5 * x0 + (1.0 - ab_next) ** 0.5 * _randn(x0, plan.generator)
     else:
-        eps = (x_t - ab ** 0.5 * x0) / (1.0 - ab) ** 0.5
+        eps = (x_t - ab ** 0.5 * (x0 if drawn is None else drawn)) / (1.0 - ab) ** 0.5
         sigma = plan.eta * ((1.0 - ab_next) / (1.0 - ab) * (1.0 - ab / ab_next)) ** 0.5
         x_next = ab_next ** 0.5 * x0 + max(1.0 - ab_next - sigma ** 2, 0.0) ** 0.5 * eps
         if sigma > 0:

@@ -25,7 +25,8 @@ from amd_core.diffusion.guidance import DEFAULT_GUIDANCE, DEFAULT_GUIDANCE_MODE,
 from amd_core.diffusion.sampler import DEFAULT_STEPS, SAMPLERS, Inpaint, annealed_steps, sample_progressive
 from amd_core.diffusion.take_spread import MAX_REFERENCES, TakeSpread
 from amd_core.errors import CheckpointError, InvalidInputError
-from amd_core.generation.foot_guidance import plant_feet
+from amd_core.generation.foot_guidance import KEEP_PACE, plant_feet
+from amd_core.generation.stance_hold import StanceHold
 from amd_core.generation.stance_lock import lock_segment_feet
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
@@ -46,7 +47,7 @@ from amd_core.text.encoder import TextEncoder
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
 SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
-                     "condition_noise", "plant_feet", "take_spread")
+                     "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace")
 
 
 class Generator:
@@ -71,7 +72,9 @@ class Generator:
         smoothing: float = 0.0,
         condition_noise: float = 0.0,
         plant_feet: float = 0.0,
+        plant_pace: float = KEEP_PACE,
         take_spread: float = 0.0,
+        stance_hold: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -115,11 +118,20 @@ class Generator:
             raise InvalidInputError(f"plant_feet must lie in 0..1 (0 = off, 1 = no slip left), got {plant_feet!r}")
         # How much of a planted foot's slip comes out of the root's travel (amd_core.generation.foot_guidance).
         self.plant_feet = float(plant_feet)
+        if not (isinstance(plant_pace, (int, float)) and 0.5 <= plant_pace <= 1.0):
+            raise InvalidInputError(f"plant_pace must lie in 0.5..1 (the share of its own travel a segment keeps), "
+                                    f"got {plant_pace!r}")
+        # The share of its own travel a segment keeps while its root follows its stance foot.
+        self.plant_pace = float(plant_pace)
         if not (isinstance(take_spread, (int, float)) and 0.0 <= take_spread <= 4.0):
             raise InvalidInputError(f"take_spread must lie in 0..4 (0 = off), got {take_spread!r}")
         # How far (rms, normalised features) a regenerated take is kept from the segment's
         # earlier takes while its motion is laid out (amd_core.diffusion.take_spread).
         self.take_spread = float(take_spread)
+        if not (isinstance(stance_hold, (int, float)) and 0.0 <= stance_hold <= 1.0):
+            raise InvalidInputError(f"stance_hold must lie in 0..1 (0 = off), got {stance_hold!r}")
+        # How firmly the planted feet of the sampler's estimates are held (amd_core.generation.stance_hold).
+        self.stance_hold = float(stance_hold)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -239,10 +251,12 @@ class Generator:
         correction=None,
         sampling: SamplingChoice = SamplingChoice(),
         away_from: Sequence[np.ndarray] = (),
+        hold_feet: bool = True,
     ) -> Iterator[Progress | np.ndarray]:
         """Progress per step, then the final features (F, 263) denormalised; `sampling` overrides
         this generator's steps, guidance and sampler where it chooses them; `away_from` holds
-        earlier takes (denormalised features) the layout is kept apart from."""
+        earlier takes (denormalised features) the layout is kept apart from; `hold_feet` False
+        leaves the estimates' feet to a `correction` that holds them itself (root guidance)."""
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
         spread = self._spread(away_from, cond.frames)
         steps = self.steps if sampling.steps is None else sampling.steps
@@ -253,6 +267,7 @@ class Generator:
             self.model, cond, cond.frames, steps, guidance, sampler, generator,
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
             condition_noise=self.condition_noise, spread=spread,
+            hold=StanceHold(self.normalizer, self.stance_hold) if hold_feet and self.stance_hold > 0 else None,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -289,12 +304,14 @@ class Generator:
         guidance = self._root_guidance(request, frames, previous, before)
         correction = guidance.correct if guidance is not None else None
         correction = self._with_beat_guidance(request, frames, correction)
+        hold_feet = guidance is None  # root guidance holds its estimates' feet on its own root
         if joined and self.seam == "prefix":
-            stream = self._sample_with_prefix(request, frames, previous, index, correction)
+            stream = self._sample_with_prefix(request, frames, previous, index, correction, hold_feet)
         else:
             cond = self.condition(request.prompt, frames, previous, request.music)
             stream = self.sample_features(cond, request.seed, index, correction=correction,
-                                          sampling=request.sampling, away_from=request.away_from)
+                                          sampling=request.sampling, away_from=request.away_from,
+                                          hold_feet=hold_feet)
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
@@ -314,7 +331,7 @@ class Generator:
         if joined and self.seam == "inertialize":
             rows = inertialize(previous.features, rows, self.seam_frames)
         if self.plant_feet > 0:
-            rows = plant_feet(rows, self.plant_feet)
+            rows = plant_feet(rows, self.plant_feet, self.plant_pace)
         # Low-passed after the root's planting (whose corrections would otherwise kink the seam:
         # own tuning timelines' peak seam jerk 186 -> 164 m/s^3) and before the feet are held
         # (filtered, a hold's first and last frames move again: sliding 11.7% -> 13.9%).
@@ -358,7 +375,7 @@ class Generator:
         return RootGuidance(before, self.normalizer, frames, mark=request.mark, path=path, pace_steps=pace_steps)
 
     def _sample_with_prefix(self, request: SegmentRequest, frames: int, previous: SegmentResult,
-                            index: int, correction=None) -> Iterator[Progress | np.ndarray]:
+                            index: int, correction=None, hold_feet: bool = True) -> Iterator[Progress | np.ndarray]:
         """The "prefix" seam: sample prefix + segment with the prefix held, then cut the prefix off."""
         past, prefix = prefix_split(previous.features, self.past_frames, self.seam_frames)
         rows = len(prefix)
@@ -379,7 +396,7 @@ class Generator:
         # Earlier takes are compared behind the same prefix (its rows are held, so they add nothing).
         away = [np.concatenate([prefix, take], axis=0) for take in request.away_from]
         for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction,
-                                         sampling=request.sampling, away_from=away):
+                                         sampling=request.sampling, away_from=away, hold_feet=hold_feet):
             if isinstance(item, Progress):
                 yield item.then(lambda features: features[rows:])
             else:

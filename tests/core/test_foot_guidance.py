@@ -68,3 +68,20 @@ def test_the_default_plants_its_feet_and_bad_shares_are_refused():
     assert Generator.from_checkpoint(checkpoint, plant_feet=0.0).plant_feet == 0.0
     with pytest.raises(InvalidInputError, match="plant_feet must lie in 0..1"):
         Generator.from_checkpoint(checkpoint, plant_feet=2.0)
+
+
+def test_a_segment_that_keeps_all_its_pace_still_loses_no_travel_to_its_feet(reference_clip):
+    rushing = reference_clip["features"].astype(np.float64).copy()
+    rushing[:, 1:3] *= 2.5
+    at_most_ten_percent = plant_feet(rushing, keep_pace=0.9)
+    all_of_it = plant_feet(rushing, keep_pace=1.0)
+    assert path_length(all_of_it) >= 0.97 * path_length(rushing)  # the sway may go, the travel stays
+    assert path_length(all_of_it) > path_length(at_most_ten_percent)
+    assert sliding(all_of_it) <= sliding(rushing)
+
+
+def test_the_generator_passes_its_plant_pace_and_refuses_a_bad_one():
+    checkpoint = load_checkpoint("default")
+    assert Generator.from_checkpoint(checkpoint, plant_pace=1.0).plant_pace == 1.0
+    with pytest.raises(InvalidInputError, match="plant_pace must lie in 0.5..1"):
+        Generator.from_checkpoint(checkpoint, plant_pace=0.2)
