@@ -1,6 +1,6 @@
 """A regenerated take that differs from the takes its segment already has.
 
-    spread = TakeSpread.from_takes(earlier_features_normalised, separation=1.2)
+    spread = TakeSpread.from_takes(earlier_features_normalised, separation=1.4)
     sample_progressive(..., spread=spread)      # each estimate kept `separation` away
 
 The model draws a gesture from a prompt nearly the same way whatever the seed (two seeds of a
@@ -31,8 +31,10 @@ BODY_CHANNELS = slice(4, 259)
 # the motion. Pushing later moves details the model then has no steps left to make coherent.
 SPREAD_ABOVE = 0.5
 # Measured on tuning prompts (gestures: two seeds 3.3 cm apart): 1.2 moves a new take of a
-# gesture 7-10 cm from the last one and leaves walks, already further apart, alone.
-DEFAULT_SEPARATION = 1.2
+# gesture 7-10 cm from the last one and leaves walks, already further apart, alone. In a timeline
+# (benchmarks/tuning_prompts.json, two 28-segment timelines) a regenerated take lay 9.2 cm from
+# the one there at 1.2 and 10.5 cm at 1.4, performing 28/56 and 26/56: the default model ships 1.4.
+DEFAULT_SEPARATION = 1.4
 MAX_REFERENCES = 8  # the most recent takes kept apart from; older ones cost time for little
 
 

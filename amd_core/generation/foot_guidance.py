@@ -11,8 +11,10 @@ with no foot down keep their own travel (a jump, a run's flight). Only the root'
 channels change: the pose, the heading and the contact labels are the model's own. Where the
 legs stride slower than the root travels (a run drawn with a walk's steps), taking all the
 slip out would turn the prompt into another one: the segment keeps at least `KEEP_PACE` of its
-own travel and slides for the rest. Applied at every denoising step instead, the correction
-compounds (the next estimate starts from the slowed root) and a run ends as a walk.
+own travel and slides for the rest (all of it by default: the slip comes out only where that
+does not shorten the segment's path, and the stance lock holds the feet). Applied at every
+denoising step instead, the correction compounds (the next estimate starts from the slowed root)
+and a run ends as a walk.
 """
 
 from __future__ import annotations
@@ -27,7 +29,10 @@ from amd_core.skeleton import FOOT_JOINTS
 CONTACT_FROM, CONTACT_FULL = 0.3, 0.7  # contact channel value where the correction starts / is full
 SLIP_SMOOTHING = 1.5   # frames (Gaussian sigma): contacts switching on and off must not kink the root
 STANCE_SPEED = 0.005   # metres per frame (0.1 m/s): how much faster a foot may move and still count as the stance
-KEEP_PACE = 0.9        # the share of its own travel a segment keeps, whatever its feet say
+# The share of its own travel a segment keeps, whatever its feet say. At 0.9 the model's 1.6-1.7
+# m/s jogs fell under a run's pace (own tuning timelines: runs 10/18 read as runs, 15/18 at 1.0;
+# the adherence benchmark alone 8/12 -> 12/12), for planted and held frames sliding 6.4% -> 7.7% (bench_seams).
+KEEP_PACE = 1.0
 TRAVEL_SMOOTHING = 10.0  # frames (Gaussian sigma, half a second): a step's sway is not travel
 FADE_IN_FRAMES = 10    # the first steps join the previous segment's travel (its seam blend): eased in
 

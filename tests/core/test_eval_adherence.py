@@ -45,7 +45,11 @@ def test_the_prompt_set_covers_every_class_with_several_prompts():
     assert min(len(texts) for texts in prompts.values()) >= 3
 
 
-def test_no_prompt_is_a_caption_the_dataset_builder_makes():
+TUNING_PROMPTS = Path(__file__).resolve().parents[2] / "benchmarks" / "tuning_prompts.json"
+
+
+@pytest.mark.parametrize("prompts_file", [None, TUNING_PROMPTS], ids=["benchmark", "tuning"])
+def test_no_prompt_is_a_caption_the_dataset_builder_makes(prompts_file):
     captions = set()
     for content in CONTENT_PHRASES:
         for style in STYLE_PHRASES:
@@ -53,11 +57,17 @@ def test_no_prompt_is_a_caption_the_dataset_builder_makes():
                 captions.add(caption)
                 captions.add(mirror_caption(caption))   # the mirrored clips' captions
     phrases = {p for texts in CONTENT_PHRASES.values() for p in texts}
-    for texts in load_prompts().values():
+    for texts in (load_prompts() if prompts_file is None else load_prompts(prompts_file)).values():
         for prompt in texts:
             assert prompt not in captions, prompt
             # Nor a content phrasing behind some other subject ("the woman walks forward").
             assert prompt.split(" ", 2)[-1] not in phrases and prompt.split(" ", 1)[-1] not in phrases, prompt
+
+
+def test_settings_are_tuned_on_prompts_the_benchmark_does_not_hold():
+    tuning, benchmark = load_prompts(TUNING_PROMPTS), load_prompts()
+    assert set(tuning) == set(CLASSES)
+    assert not {p for texts in tuning.values() for p in texts} & {p for texts in benchmark.values() for p in texts}
 
 
 def test_the_timeline_puts_every_class_after_every_other_kind():

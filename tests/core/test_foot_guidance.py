@@ -40,7 +40,9 @@ def test_a_gliding_walk_gets_its_feet_back_on_the_floor_and_a_real_one_is_left_a
     gliding = walk.copy()
     gliding[:, 2] += 0.01  # the root drifts 0.2 m/s ahead of its legs: every planted foot skates
     assert sliding(gliding) > 1.5 * sliding(walk)
-    fixed = plant_feet(gliding)
+    # A root allowed to give up a tenth of its travel follows its stance foot again; at the default
+    # (all of its travel kept) the glide stays in the root and the stance lock holds the feet.
+    fixed = plant_feet(gliding, keep_pace=0.9)
     assert sliding(fixed) < 0.5 * sliding(gliding)
     assert sliding(fixed) <= sliding(walk) + 0.02
 

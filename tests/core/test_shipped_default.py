@@ -15,6 +15,9 @@ def test_the_default_samples_with_the_settings_its_card_measured():
     generator = Generator.from_checkpoint(load_checkpoint("default"))
     assert (generator.sampler, generator.eta, generator.guidance_mode, generator.seam, generator.condition_noise) == (
         "ddim", 0.5, "keep_past", "inertialize", 0.0)
+    # Planted feet that never slow a segment's travel, and a regenerated take kept 1.4 apart.
+    assert (generator.plant_feet, generator.plant_pace, generator.take_spread, generator.stance_hold) == (
+        1.0, 1.0, 1.4, 0.0)
     assert Generator.from_checkpoint(load_checkpoint("default"), sampler="amd").sampler == "amd"  # a flag wins
 
 
