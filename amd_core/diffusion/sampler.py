@@ -35,7 +35,7 @@ import copy
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import TYPE_CHECKING, Callable, Iterator
 
 import torch
 from torch import nn
@@ -46,6 +46,9 @@ from amd_core.diffusion.take_spread import TakeSpread
 from amd_core.errors import InvalidInputError
 from amd_core.model.condition import DenoiserCondition
 from amd_core.model.denoiser import AmdDenoiser
+
+if TYPE_CHECKING:  # the hold lives with generation; the sampler only calls it
+    from amd_core.generation.stance_hold import StanceHold
 
 SAMPLERS = ("amd", "ddim")
 DEFAULT_STEPS = 50
@@ -140,7 +143,7 @@ class _Plan:
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None  # edits every x0 estimate
     condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
     spread: TakeSpread | None = None  # earlier takes to keep the layout apart from
-    hold: object | None = None  # StanceHold: applies_at(t/T), apply(x0)
+    hold: "StanceHold | None" = None  # holds the estimates' planted feet
 
 
 # Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding
@@ -202,7 +205,7 @@ def sample_progressive(
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
     condition_noise: float = 0.0,
     spread: TakeSpread | None = None,
-    hold=None,
+    hold: "StanceHold | None" = None,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
