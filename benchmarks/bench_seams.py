@@ -9,6 +9,11 @@ of real seams (consecutive windows of one capture in the dataset's test split), 
 single-frame foot step at the seams against the 99th percentile inside the segments (a pop a
 person sees), the share of contact frames whose foot slides faster than 0.25 m/s, and the share
 of foot-joint frames the model labels planted (so fewer contacts cannot pass for less sliding).
+
+`--prompts FILE` (like benchmarks/tuning_prompts.json) takes the timeline's prompts from that
+file instead, its classes in an order where every action follows every other kind, so settings
+can be chosen on prompts this benchmark does not report. `--worst N` lists the N jerkiest seams
+of each row with the prompts either side and the joints that jerk most, to see what to fix.
 """
 
 from __future__ import annotations
@@ -27,12 +32,13 @@ from amd_core.checkpoint import load_checkpoint  # noqa: E402
 from amd_core.data.pairs import read_pairs  # noqa: E402
 from amd_core.diffusion.guidance import GUIDANCE_MODES  # noqa: E402
 from amd_core.diffusion.sampler import preferred_dtype  # noqa: E402
+from amd_core.evaluation.adherence import load_prompts, timeline_order  # noqa: E402
 from amd_core.evaluation.seams import SEAM_WINDOW, seam_jerk_curve  # noqa: E402
 from amd_core.generation.generator import Generator  # noqa: E402
 from amd_core.generation.requests import SegmentRequest, SegmentResult  # noqa: E402
 from amd_core.generation.seams import SEAM_METHODS  # noqa: E402
 from amd_core.generation.stitching import stitch  # noqa: E402
-from amd_core.skeleton import FOOT_JOINTS  # noqa: E402
+from amd_core.skeleton import FOOT_JOINTS, JOINT_NAMES  # noqa: E402
 from bench_adherence import generator_options  # noqa: E402
 
 PROMPTS = (
@@ -65,11 +71,38 @@ def sliding_share(joints: np.ndarray, contacts: np.ndarray) -> float:
     return float((speed[on] > SLIDE_SPEED).mean()) if on.any() else 0.0
 
 
+def timeline_prompts(path: Path | None, segments: int) -> list[str]:
+    """The benchmark's prompts in turn, or a file's classes in a covering order, prompts in turn."""
+    if path is None:
+        return [PROMPTS[i % len(PROMPTS)] for i in range(segments)]
+    prompts = load_prompts(path)
+    used = {label: 0 for label in prompts}
+    chosen = []
+    for label in timeline_order(list(prompts), segments):
+        chosen.append(prompts[label][used[label] % len(prompts[label])])
+        used[label] += 1
+    return chosen
+
+
+def seam_peaks(joints: np.ndarray, seams) -> list[tuple[int, float, int, list[int]]]:
+    """(seam index, peak jerk, offset of the peak, the three joints that jerk most there) per measurable seam."""
+    found = []
+    for k, seam in enumerate(seams):
+        if seam - 2 + SEAM_WINDOW > len(joints) - 4:
+            continue
+        curve = seam_jerk_curve(joints, seam)
+        at = int(curve.argmax())
+        first = seam - 2 - SEAM_WINDOW + at  # jerk index: frames first..first+3
+        window = joints[first:first + 4]
+        third = np.linalg.norm(window[3] - 3 * window[2] + 3 * window[1] - window[0], axis=-1)
+        found.append((k, float(curve[at]), at - SEAM_WINDOW, [int(j) for j in np.argsort(third)[::-1][:3]]))
+    return found
+
+
 def measure(results: list[SegmentResult]) -> dict[str, float]:
     motion = stitch(results)
     joints = motion.joints.astype(np.float64)
-    peaks = np.array([seam_jerk_curve(joints, s).max() for s in motion.seam_frames
-                      if s - 2 + SEAM_WINDOW <= len(joints) - 4])
+    peaks = np.array([peak for _, peak, _, _ in seam_peaks(joints, motion.seam_frames)])
     # The same window in the middle of each segment: what the motion's own jitter reads as.
     starts = (0,) + motion.seam_frames
     ends = motion.seam_frames + (len(joints),)
@@ -105,6 +138,8 @@ def main() -> int:
                         help="planted-foot slip taken out of the root's travel, one row per value (default: the model's)")
     parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                         help="another Generator keyword for every row (repeatable), e.g. stance_hold=1")
+    parser.add_argument("--prompts", type=Path, help="a prompts file like benchmarks/tuning_prompts.json (for tuning)")
+    parser.add_argument("--worst", type=int, default=0, metavar="N", help="list each row's N jerkiest seams")
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     options = generator_options(args.option)
@@ -114,9 +149,10 @@ def main() -> int:
     print(f"real seams (test split, {len(real)} consecutive windows): peak jerk {real.mean():.0f} m/s^3 "
           f"(median {np.median(real):.0f}); 'mid-segment' is the same window centred inside each segment")
     checkpoint = load_checkpoint(args.model)
-    prompts = [PROMPTS[i % len(PROMPTS)] for i in range(args.segments)]
+    prompts = timeline_prompts(args.prompts, args.segments)
     print(f"model {checkpoint.name} ({checkpoint.content_hash[:8]}), {args.segments} segments x {args.frames} frames, "
           f"{args.steps} steps, sampler {args.sampler or 'the model default'}, {args.seeds} timeline(s) per row"
+          + (f", prompts from {args.prompts.name}" if args.prompts else "")
           + (f", options {' '.join(args.option)}" if args.option else ""))
     header = (f"{'seam':<12} {'guidance':<10} {'feet':>5} {'peak jerk':>10} {'x real':>7} {'worst':>7} "
               f"{'mid-segment':>11} {'foot pop cm':>12} {'p99 inside':>11} {'sliding':>8} {'planted':>8} {'s/segment':>10}")
@@ -126,16 +162,23 @@ def main() -> int:
         generator = Generator.from_checkpoint(checkpoint, steps=args.steps, guidance=args.guidance, seam=method,
                                               guidance_mode=mode, sampler=args.sampler, eta=args.eta,
                                               plant_feet=feet, dtype=preferred_dtype("cpu"), **options)
-        rows, started = [], time.perf_counter()
+        rows, seams, started = [], [], time.perf_counter()
         for seed in range(args.seeds):
             requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
             results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
             rows.append(measure(results))
+            if args.worst:
+                motion = stitch(results)
+                seams += [(seed, *found) for found in seam_peaks(motion.joints.astype(np.float64), motion.seam_frames)]
         seconds = (time.perf_counter() - started) / (args.segments * args.seeds)
         mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
         print(f"{method:<12} {mode:<10} {generator.plant_feet:>5.2f} {mean['peak_jerk']:>10.0f} {mean['peak_jerk'] / real.mean():>7.2f} "
               f"{max(r['worst_jerk'] for r in rows):>7.0f} {mean['middle_jerk']:>11.0f} {100 * mean['foot_pop']:>12.1f} "
               f"{100 * mean['foot_p99_inside']:>11.1f} {100 * mean['sliding']:>7.1f}% {100 * mean['planted']:>7.1f}% {seconds:>10.2f}")
+        for seed, k, peak, offset, top in sorted(seams, key=lambda found: -found[2])[:args.worst]:
+            # Seam k joins segment k (prompts[k]) to segment k + 1.
+            print(f"    {peak:>6.0f} m/s^3 at {offset:+d}, timeline {seed}, seam {k + 1}: {prompts[k]!r} -> "
+                  f"{prompts[k + 1]!r}; {', '.join(JOINT_NAMES[j] for j in top)}")
     return 0
 
 

@@ -32,6 +32,15 @@ from amd_core.two_bone import knee_position
 
 PLANTED = 0.5      # contact weight from which a frame belongs to a stance
 RAMP_FRAMES = 4    # frames of the swing either side over which a held foot eases back to its drawn path
+MERGE_GAP = 4      # stances fewer frames apart than this are one stance (a foot lifted for a frame)
+# The model's feet are labelled planted while still moving fast (up to 4 m/s at the first
+# planted frame), so a hold that starts there stops the foot dead within one frame: the worst
+# foot jerk of a timeline (1,300 m/s^3 at one joint) and the peaks of its seam jerk. Moves
+# low-passed by this Gaussian (frames) ease each landing and lift-off over two or three frames.
+# Tuning timelines (3 x 20 segments): peak seam jerk 135 -> 128 m/s^3, sliding 8.9% -> 10.0%
+# (unmasked, sigma 0.5: 125, 10.0%; 0.7: 125, 11.1%; 1.0: 123, 12.8%).
+# A foot beyond a stance's ramps is left as drawn (the low-pass does not widen the ramps).
+SHIFT_SMOOTHING = 0.5
 MAX_HOLD = 0.2     # metres a foot is moved at most: a stance drifting farther is a pivot or a shuffle
 # The hold eases in over a segment's first SEAM_FRAMES after SEAM_START. A stance that goes on
 # from the previous segment is held where the seam finds it, so the seam does not move; eased in
@@ -63,6 +72,8 @@ def lock_stance_feet(rows: np.ndarray, strength: float | np.ndarray = 1.0, max_h
     for column, joint in enumerate(FOOT_JOINTS):
         floor = joints[:, joint, [0, 2]]
         shift = _held_offsets(floor, weights[:, column], max_hold)
+        eased = np.any(shift != 0, axis=-1, keepdims=True)
+        shift = np.where(eased, gaussian_filter1d(shift, SHIFT_SMOOTHING, axis=0, mode="nearest"), 0.0)
         held[:, joint, [0, 2]] = floor + strength[:, None] * shift
     forward = qrot(qinv(quat), np.broadcast_to([0.0, 0.0, 1.0], (len(out), 3)))
     for hip, knee, ankle, toe in LEGS:
@@ -138,7 +149,7 @@ def _held_offsets(floor: np.ndarray, weight: np.ndarray, max_hold: float) -> np.
     to nothing over the swing's first and last RAMP_FRAMES, so no frame jumps."""
     frames = len(floor)
     shift = np.zeros_like(floor)
-    runs = _merged(_runs(weight >= PLANTED), RAMP_FRAMES)
+    runs = _merged(_runs(weight >= PLANTED), MERGE_GAP)
     for start, end in runs:
         share = np.maximum(weight[start:end, None], 1e-3)  # a merged gap's frames count a little
         spot = (share * floor[start:end]).sum(0) / share.sum()
