@@ -93,7 +93,7 @@ def main(argv=None) -> int:
     seconds = time.perf_counter() - started
     print(f"# adherence of {checkpoint.name} (step {checkpoint.config.step}): {generator.steps} steps of "
           f"{generator.sampler}, guidance {generator.guidance}"
-          + "".join(f", {k}={getattr(generator, k)}" for k in ("guidance_mode", "eta", "seam") if hasattr(generator, k))
+          + "".join(f", {k}={getattr(generator, k)}" for k in ("past_guidance", "guidance_mode", "eta", "seam") if hasattr(generator, k))
           + f"; {sum(len(v) for v in prompts.values())} prompts x {args.seeds} seeds alone, "
           f"{args.timelines} x {args.segments}-segment timeline; {settings.frames or 'predicted'} frames a segment; {seconds:.0f} s\n")
     print(adherence_tables(result))

@@ -48,6 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--steps", type=int, default=10, help="sampling steps per segment (default 10)")
     parser.add_argument("--guidance", type=float, default=None,
                         help="classifier-free guidance weight (default: the checkpoint's, else 2.5)")
+    parser.add_argument("--past-guidance", type=float, default=None,
+                        help="guidance weight of segments that continue a past (default: the checkpoint's, or --guidance)")
     parser.add_argument("--sampler", default=None, choices=("amd", "ddim"), help="default: the checkpoint's, else amd")
     parser.add_argument("--eta", type=float, default=None, help="DDIM eta (default: the checkpoint's, else 0)")
     parser.add_argument("--guidance-mode", default=None, choices=("paper", "keep_past"),
@@ -148,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _sampling_choices(args: argparse.Namespace) -> dict:
-    """Guidance, sampler, eta, guidance mode and seam: the flags, else the checkpoint's stored settings."""
+    """Guidance (first and after a past), sampler, eta, guidance mode and seam: the flags, else the checkpoint's."""
     from amd_core.checkpoint import find_checkpoint, read_verified_config
 
     try:
@@ -156,7 +158,9 @@ def _sampling_choices(args: argparse.Namespace) -> dict:
     except Exception:  # an unreadable checkpoint is reported by the evaluation itself
         stored = {}
     choices = {}
-    for name in ("guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
+    if args.guidance is not None and args.past_guidance is None:
+        stored = {k: v for k, v in stored.items() if k != "past_guidance"}  # the weight asked for is every segment's
+    for name in ("guidance", "past_guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
         value = getattr(args, name)
         if value is None and name in stored:
             value = stored[name]

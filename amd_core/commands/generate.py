@@ -64,6 +64,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "unless the music model stores its own)")
     parser.add_argument("--guidance", type=float, default=None,
                         help="classifier-free guidance weight (default: the model's; the paper's is 2.5)")
+    parser.add_argument("--past-guidance", type=float, default=None,
+                        help="guidance weight of the segments after the first (default: the model's, or --guidance)")
     parser.add_argument("--guidance-mode", choices=GUIDANCE_MODES, default=None,
                         help="what guidance drops for its unconditional branch: text and past (paper) or only "
                              "the text (keep_past); default: the model's")
@@ -270,7 +272,7 @@ def run(args: argparse.Namespace) -> int:
     if steps is None and args.music is not None and "steps" not in (checkpoint.config.diffusion or {}):
         steps = MUSIC_STEPS
     generator = Generator.from_checkpoint(
-        checkpoint, steps=steps, guidance=args.guidance, sampler=args.sampler,
+        checkpoint, steps=steps, guidance=args.guidance, past_guidance=args.past_guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
         condition_noise=args.variation, plant_feet=args.plant_feet,
         dtype=sampling_dtype(args.precision))

@@ -321,6 +321,7 @@ def evaluate_adherence(
             takes_timeline += run.takes
             regenerated_timeline += run.regenerated
     info = {"steps": getattr(generator, "steps", None), "guidance": getattr(generator, "guidance", None),
+            "past_guidance": getattr(generator, "past_guidance", None),
             "sampler": getattr(generator, "sampler", None), "prompts": sum(len(v) for v in prompts.values()),
             "thresholds": thresholds.to_dict()}
     return AdherenceResult(settings, alone, timeline, takes_alone, takes_timeline, required, covered, info,
@@ -397,7 +398,9 @@ def adherence_summary(result: AdherenceResult) -> str:
                      f"kind-to-class transitions{' in each' if runs > 1 else ''})")
     return (f"Paraphrased prompts (`amd_core/evaluation/adherence_prompts.json`, none a training caption), "
             f"{' and '.join(parts)}; every segment {frames}, sampled with {info.get('steps')} steps of "
-            f"`{info.get('sampler')}`, guidance {info.get('guidance')}. Each segment is judged by the kinematic "
+            f"`{info.get('sampler')}`, guidance {info.get('guidance')}"
+            + (f" ({info['past_guidance']} after a segment)" if info.get("past_guidance") is not None else "")
+            + ". Each segment is judged by the kinematic "
             "probe in its own starting frame. Takes: the mean joint distance of two takes of the same prompt "
             "and past, each frame's pelvis on the same spot: two seeds drawn independently, and what "
             "Regenerate gives (a new seed kept apart from the take there), alone and in the timeline.")

@@ -105,7 +105,8 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         "model_step": checkpoint.config.step, "data": None if plan.data is None else _shown_path(plan.data),
         "data_id": None if plan.data is None else _data_id(Path(plan.data)),
         "evaluator": _shown_path(plan.evaluator), "test_clips": len(clips),
-        "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance, "bf16": sampling.bf16,
+        "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance,
+        "past_guidance": sampling.past_guidance, "bf16": sampling.bf16,
         "repeats": plan.protocol.repeats, "mm_runs": plan.protocol.mm_runs, "mm_texts": plan.protocol.mm_texts,
         "mm_repeats": plan.protocol.mm_repeats, "mm_pairs": plan.protocol.mm_pairs,
         "compound_repeats": plan.compound.repeats, "seam_window": plan.compound.window, "parts": list(plan.parts),
@@ -141,7 +142,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         from amd_core.generation.generator import Generator
 
         generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
-                                              sampler=sampling.sampler, eta=sampling.eta,
+                                              past_guidance=sampling.past_guidance, sampler=sampling.sampler, eta=sampling.eta,
                                               guidance_mode=sampling.guidance_mode, seam=sampling.seam,
                                               smoothing=sampling.smoothing,
                                               dtype=torch.bfloat16 if sampling.bf16 else None)

@@ -26,6 +26,7 @@ from amd_core.model.condition import DenoiserCondition
 class SamplingSettings:
     steps: int = 10
     guidance: float = 2.5
+    past_guidance: float | None = None  # the weight of a segment that continues a past (None: guidance)
     sampler: str = "amd"
     batch_size: int = 64
     bf16: bool = False
@@ -99,7 +100,8 @@ def generate_segments(
         text = table[[rows[captions[i]] for i in chosen]].to(device)
         extra = _past_condition(checkpoint, [past[i] for i in chosen], table, rows, device) if with_past else {}
         cond = DenoiserCondition.create(text, int(batch_lengths.max()), lengths=batch_lengths.to(device), **extra)
-        x0 = sample(model, cond, steps=settings.steps, guidance=settings.guidance, sampler=settings.sampler,
+        guidance = settings.past_guidance if with_past and settings.past_guidance is not None else settings.guidance
+        x0 = sample(model, cond, steps=settings.steps, guidance=guidance, sampler=settings.sampler,
                     generator=generator, dtype=dtype, eta=settings.eta, guidance_mode=settings.guidance_mode)
         if not bool(torch.isfinite(x0).all()):
             raise CheckpointError("the model produced NaN or infinite motion: the checkpoint is broken; retrain it or load another")

@@ -46,7 +46,7 @@ from amd_core.text.encoder import TextEncoder
 
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
-SAMPLING_SETTINGS = ("steps", "guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
+SAMPLING_SETTINGS = ("steps", "guidance", "past_guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
                      "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace")
 
 
@@ -62,6 +62,7 @@ class Generator:
         *,
         steps: int = DEFAULT_STEPS,
         guidance: float = DEFAULT_GUIDANCE,
+        past_guidance: float | None = None,
         sampler: str = "amd",
         dtype: torch.dtype | None = None,
         device: torch.device | str = "cpu",
@@ -102,6 +103,10 @@ class Generator:
         self.duration_predictor = duration_predictor
         self.steps = steps
         self.guidance = float(guidance)
+        if past_guidance is not None and not (isinstance(past_guidance, (int, float)) and 0.0 <= past_guidance <= 10.0):
+            raise InvalidInputError(f"the guidance after a past must lie in 0..10 (or be left unset), got {past_guidance!r}")
+        # The guidance weight of a segment that follows another (None: `guidance`).
+        self.past_guidance = None if past_guidance is None else float(past_guidance)
         self.sampler = sampler
         self.dtype = dtype
         self.guidance_mode = guidance_mode
@@ -149,11 +154,14 @@ class Generator:
 
         Sampling settings not given (or given as None) come from the checkpoint's own
         `diffusion` settings, where its model card says they were measured best, then from
-        the defaults of this class.
+        the defaults of this class. A `guidance` given without a `past_guidance` is used for
+        every segment.
         """
         stored = getattr(getattr(checkpoint, "config", None), "diffusion", None) or {}
         chosen = {key: stored[key] for key in SAMPLING_SETTINGS if key in stored}
         chosen.update({key: value for key, value in settings.items() if value is not None})
+        if settings.get("guidance") is not None and settings.get("past_guidance") is None:
+            chosen.pop("past_guidance", None)  # a weight asked for is the weight of every segment
         generator = cls(
             checkpoint.model,
             checkpoint.normalizer,
@@ -164,9 +172,16 @@ class Generator:
         generator.caption_index = getattr(checkpoint, "caption_index", None)
         return generator
 
+    def _guidance_for(self, cond) -> float:
+        """The guidance weight for a condition: `past_guidance` where it holds a past."""
+        if self.past_guidance is not None and bool(cond.has_past.any()):
+            return self.past_guidance
+        return self.guidance
+
     def sampling_defaults(self) -> dict:
         """This generator's steps, guidance and sampler: what a request that chooses none gets."""
-        return {"steps": self.steps, "guidance": self.guidance, "sampler": self.sampler}
+        return {"steps": self.steps, "guidance": self.guidance, "past_guidance": self.past_guidance,
+                "sampler": self.sampler}
 
     @property
     def past_frames(self) -> int:
@@ -260,7 +275,7 @@ class Generator:
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
         spread = self._spread(away_from, cond.frames)
         steps = self.steps if sampling.steps is None else sampling.steps
-        guidance = self.guidance if sampling.guidance is None else sampling.guidance
+        guidance = self._guidance_for(cond) if sampling.guidance is None else sampling.guidance
         sampler = self.sampler if sampling.sampler is None else sampling.sampler
         last = None
         for last in sample_progressive(

@@ -61,8 +61,12 @@ class SamplingFields(QWidget):
 
         self.steps.setSpecialValueText(named(inherited.get("steps")))
         self.steps.setValue(choice.steps or 0)
-        guidance = inherited.get("guidance")
-        self.guidance.setSpecialValueText(named(None if guidance is None else f"{guidance:g}"))
+        guidance, after_past = inherited.get("guidance"), inherited.get("past_guidance")
+        if guidance is not None and after_past is not None and after_past != guidance:
+            weights = f"{guidance:g}, {after_past:g} after a segment"  # the model's own two weights
+        else:
+            weights = None if guidance is None else f"{guidance:g}"
+        self.guidance.setSpecialValueText(named(weights))
         self.guidance.setValue(INHERITED_GUIDANCE if choice.guidance is None else choice.guidance)
         sampler = inherited.get("sampler")
         self.sampler.setItemText(0, named(SAMPLER_LABELS[sampler].split(" (")[0] if sampler else None))

@@ -215,3 +215,23 @@ def test_batched_modes_reproduce_the_studios_own_generation(checkpoint):
     np.testing.assert_array_equal(filled[0][: lengths[0] - half], first[: lengths[0] - half])
     np.testing.assert_array_equal(filled[1][half:], second[half:])
     assert not np.allclose(filled[1][:half], second[:half])
+
+
+def test_the_evaluation_continues_a_past_with_the_studios_weight_after_a_segment(checkpoint):
+    from amd_core.evaluation.sampling import Past
+    from amd_core.generation.generator import Generator
+    from amd_core.generation.requests import SegmentRequest, SegmentResult
+
+    settings = SamplingSettings(steps=3, past_guidance=5.0)
+    studio = Generator.from_checkpoint(checkpoint, steps=3, guidance=settings.guidance, past_guidance=5.0,
+                                       sampler=settings.sampler)
+    requests = [SegmentRequest("a person walks forward", 60, 11), SegmentRequest("someone bows politely", 72, 12)]
+    theirs = [i.features for i in studio.generate_timeline(requests) if isinstance(i, SegmentResult)]
+    first = generate_segments(checkpoint, [requests[0].prompt], [60], settings, torch.Generator().manual_seed(11))[0]
+    after = generate_segments(checkpoint, [requests[1].prompt], [72], settings, torch.Generator().manual_seed(12),
+                              past=[Past(requests[0].prompt, first)])[0]
+    np.testing.assert_allclose(first, theirs[0], atol=1e-5)
+    np.testing.assert_allclose(after, theirs[1], atol=1e-5)
+    plain = generate_segments(checkpoint, [requests[1].prompt], [72], SamplingSettings(steps=3),
+                              torch.Generator().manual_seed(12), past=[Past(requests[0].prompt, first)])[0]
+    assert not np.allclose(after, plain, atol=1e-4)

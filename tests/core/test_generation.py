@@ -97,6 +97,16 @@ def test_second_segment_is_conditioned_on_the_first(generator):
     assert not np.allclose(after_a.features, alone.features)
 
 
+def test_the_guidance_after_a_past_changes_only_the_segments_that_follow_one(checkpoint):
+    plain = results_of(Generator.from_checkpoint(checkpoint, steps=STEPS).generate_timeline(TIMELINE[:2]))
+    harder = results_of(Generator.from_checkpoint(checkpoint, steps=STEPS, past_guidance=6.0)
+                        .generate_timeline(TIMELINE[:2]))
+    assert plain[0].features.tobytes() == harder[0].features.tobytes()  # the first has no past
+    assert not np.allclose(plain[1].features, harder[1].features, atol=1e-4)
+    with pytest.raises(InvalidInputError, match="guidance after a past"):
+        Generator.from_checkpoint(checkpoint, past_guidance=-1.0)
+
+
 def test_closing_the_generator_cancels_between_steps(generator, monkeypatch):
     calls = []
     original = generator.model.denoise

@@ -19,6 +19,10 @@ def test_the_default_samples_with_the_settings_its_card_measured():
     assert (generator.plant_feet, generator.plant_pace, generator.take_spread, generator.stance_hold) == (
         1.0, 1.0, 1.4, 0.0)
     assert Generator.from_checkpoint(load_checkpoint("default"), sampler="amd").sampler == "amd"  # a flag wins
+    # A segment after another follows its prompt harder; a weight asked for is every segment's.
+    assert (generator.guidance, generator.past_guidance) == (2.5, 3.5)
+    asked = Generator.from_checkpoint(load_checkpoint("default"), guidance=2.0)
+    assert (asked.guidance, asked.past_guidance) == (2.0, None)
 
 
 def test_a_prompt_far_from_the_training_captions_is_flagged(tmp_path, capsys):

@@ -185,3 +185,15 @@ def test_a_new_seed_asks_for_a_take_kept_apart_from_the_segments_takes_of_that_p
     np.testing.assert_array_equal(again.away_from[1], timeline[0].takes[1].features)
     refresh = plan_generation(timeline, [0]).steps[0].request  # the same seed: reproduce, do not spread
     assert refresh.away_from == ()
+
+
+def test_a_model_with_a_harder_weight_after_a_past_names_both(qtbot):
+    from amd_studio.ui.sampling_panel import SamplingFields
+
+    fields = SamplingFields("project")
+    qtbot.addWidget(fields)
+    model = {"steps": 50, "guidance": 2.5, "past_guidance": 3.5, "sampler": "ddim"}
+    fields.show_choice(SamplingChoice(), model, "model's")
+    assert fields.guidance.text() == "model's (2.5, 3.5 after a segment)"
+    fields.show_choice(SamplingChoice(), {**model, "past_guidance": None}, "model's")
+    assert fields.guidance.text() == "model's (2.5)"
