@@ -42,7 +42,8 @@ class SamplingFields(QWidget):
         self.guidance.setSingleStep(0.5)
         self.guidance.setDecimals(2)
         self.guidance.setKeyboardTracking(False)
-        self.guidance.setToolTip("Classifier-free guidance weight: higher follows the prompt harder (the paper: 2.5)")
+        self.guidance.setToolTip("Classifier-free guidance weight: higher follows the prompt harder (the paper: 2.5); "
+                                 "a model may guide a segment that follows another harder than a first one")
         self.sampler = QComboBox()
         self.sampler.setObjectName(f"{name}Sampler")
         self.sampler.addItem("", None)
@@ -124,6 +125,11 @@ class SamplingPanel(QWidget):
         try:
             self.project.show_choice(project, self.model_defaults, "model's")
             inherited = {**self.model_defaults, **project.to_json()}
+            # One weight per segment: the model's for a first segment or one after a past, unless
+            # the project asks for a weight of its own, which every segment then uses.
+            after_past = inherited.pop("past_guidance", None)
+            if project.guidance is None and after_past is not None and self.index:
+                inherited["guidance"] = after_past
             segment = timeline[self.index].sampling if self.index is not None else SamplingChoice()
             self.segment.show_choice(segment, inherited, "project's")
             self.segment_box.setEnabled(self.index is not None)

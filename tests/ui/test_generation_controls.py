@@ -197,3 +197,17 @@ def test_a_model_with_a_harder_weight_after_a_past_names_both(qtbot):
     assert fields.guidance.text() == "model's (2.5, 3.5 after a segment)"
     fields.show_choice(SamplingChoice(), {**model, "past_guidance": None}, "model's")
     assert fields.guidance.text() == "model's (2.5)"
+
+
+def test_each_segment_names_the_weight_it_samples_with(make_studio):
+    window = make_studio(three_segments())
+    panel = window.sampling.panel
+    panel.model_defaults = {"steps": 50, "guidance": 2.5, "past_guidance": 3.5, "sampler": "ddim"}
+    panel.show_segment(0)
+    assert panel.project.guidance.text() == "model's (2.5, 3.5 after a segment)"
+    assert panel.segment.guidance.text() == "project's (2.5)"  # the first segment has no past
+    panel.show_segment(1)
+    assert panel.segment.guidance.text() == "project's (3.5)"
+    window.editor.set_sampling(SamplingChoice(guidance=2.0))  # the project's own weight is every segment's
+    panel.show_segment(1)
+    assert panel.segment.guidance.text() == "project's (2)"
