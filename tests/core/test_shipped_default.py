@@ -34,3 +34,15 @@ def test_a_prompt_far_from_the_training_captions_is_flagged(tmp_path, capsys):
                  "--no-progress"]) == 0
     assert "far from anything" not in capsys.readouterr().out
     assert np.load(out).shape == (40, 22, 3)
+
+
+def test_amd_eval_samples_continuations_as_the_studio_does_unless_a_weight_is_asked_for():
+    import argparse
+
+    from amd_core.commands.eval import _sampling_choices
+
+    flags = dict(model="default", guidance=None, past_guidance=None, sampler=None, eta=None, guidance_mode=None,
+                 seam=None, smoothing=None)
+    assert _sampling_choices(argparse.Namespace(**flags))["past_guidance"] == 3.5
+    asked = _sampling_choices(argparse.Namespace(**{**flags, "guidance": 2.0}))
+    assert asked["guidance"] == 2.0 and "past_guidance" not in asked
