@@ -99,10 +99,10 @@ def seam_peaks(joints: np.ndarray, seams) -> list[tuple[int, float, int, list[in
     return found
 
 
-def measure(results: list[SegmentResult]) -> dict[str, float]:
-    motion = stitch(results)
+def measure(motion, found: list[tuple[int, float, int, list[int]]]) -> dict[str, float]:
+    """The row's numbers for one stitched timeline and its `seam_peaks`."""
     joints = motion.joints.astype(np.float64)
-    peaks = np.array([peak for _, peak, _, _ in seam_peaks(joints, motion.seam_frames)])
+    peaks = np.array([peak for _, peak, _, _ in found])
     # The same window in the middle of each segment: what the motion's own jitter reads as.
     starts = (0,) + motion.seam_frames
     ends = motion.seam_frames + (len(joints),)
@@ -165,11 +165,10 @@ def main() -> int:
         rows, seams, started = [], [], time.perf_counter()
         for seed in range(args.seeds):
             requests = [SegmentRequest(p, args.frames, seed * 1000 + i) for i, p in enumerate(prompts)]
-            results = [r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)]
-            rows.append(measure(results))
-            if args.worst:
-                motion = stitch(results)
-                seams += [(seed, *found) for found in seam_peaks(motion.joints.astype(np.float64), motion.seam_frames)]
+            motion = stitch([r for r in generator.generate_timeline(requests) if isinstance(r, SegmentResult)])
+            found = seam_peaks(motion.joints.astype(np.float64), motion.seam_frames)
+            rows.append(measure(motion, found))
+            seams += [(seed, *peak) for peak in found]
         seconds = (time.perf_counter() - started) / (args.segments * args.seeds)
         mean = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
         print(f"{method:<12} {mode:<10} {generator.plant_feet:>5.2f} {mean['peak_jerk']:>10.0f} {mean['peak_jerk'] / real.mean():>7.2f} "

@@ -157,9 +157,10 @@ def _sampling_choices(args: argparse.Namespace) -> dict:
         stored = read_verified_config(find_checkpoint(args.model)).diffusion
     except Exception:  # an unreadable checkpoint is reported by the evaluation itself
         stored = {}
+    from amd_core.generation.sampling_choice import stored_for
+
+    stored = stored_for(vars(args), stored)
     choices = {}
-    if args.guidance is not None and args.past_guidance is None:
-        stored = {k: v for k, v in stored.items() if k != "past_guidance"}  # the weight asked for is every segment's
     for name in ("guidance", "past_guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
         value = getattr(args, name)
         if value is None and name in stored:

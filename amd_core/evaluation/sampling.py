@@ -18,6 +18,7 @@ import torch
 
 from amd_core.diffusion.sampler import sample
 from amd_core.errors import CheckpointError, InvalidInputError
+from amd_core.generation.sampling_choice import guidance_weight
 from amd_core.generation.seams import inertialize, smooth_rows
 from amd_core.model.condition import DenoiserCondition
 
@@ -100,8 +101,8 @@ def generate_segments(
         text = table[[rows[captions[i]] for i in chosen]].to(device)
         extra = _past_condition(checkpoint, [past[i] for i in chosen], table, rows, device) if with_past else {}
         cond = DenoiserCondition.create(text, int(batch_lengths.max()), lengths=batch_lengths.to(device), **extra)
-        guidance = settings.past_guidance if with_past and settings.past_guidance is not None else settings.guidance
-        x0 = sample(model, cond, steps=settings.steps, guidance=guidance, sampler=settings.sampler,
+        x0 = sample(model, cond, steps=settings.steps, sampler=settings.sampler,
+                    guidance=guidance_weight(settings.guidance, settings.past_guidance, with_past),
                     generator=generator, dtype=dtype, eta=settings.eta, guidance_mode=settings.guidance_mode)
         if not bool(torch.isfinite(x0).all()):
             raise CheckpointError("the model produced NaN or infinite motion: the checkpoint is broken; retrain it or load another")

@@ -33,7 +33,7 @@ from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
 from amd_core.duration import DurationEstimate
 from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split, smooth_rows
-from amd_core.generation.sampling_choice import SamplingChoice
+from amd_core.generation.sampling_choice import SamplingChoice, check_guidance, guidance_weight, stored_for
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
@@ -103,10 +103,12 @@ class Generator:
         self.duration_predictor = duration_predictor
         self.steps = steps
         self.guidance = float(guidance)
-        if past_guidance is not None and not (isinstance(past_guidance, (int, float)) and 0.0 <= past_guidance <= 10.0):
-            raise InvalidInputError(f"the guidance after a past must lie in 0..10 (or be left unset), got {past_guidance!r}")
-        # The guidance weight of a segment that follows another (None: `guidance`).
-        self.past_guidance = None if past_guidance is None else float(past_guidance)
+        if past_guidance is not None:
+            try:
+                past_guidance = check_guidance(past_guidance)
+            except InvalidInputError as error:
+                raise InvalidInputError(f"the guidance after a past (or leave it unset): {error}") from None
+        self.past_guidance = past_guidance  # the weight of a segment that follows another (None: `guidance`)
         self.sampler = sampler
         self.dtype = dtype
         self.guidance_mode = guidance_mode
@@ -157,11 +159,9 @@ class Generator:
         the defaults of this class. A `guidance` given without a `past_guidance` is used for
         every segment.
         """
-        stored = getattr(getattr(checkpoint, "config", None), "diffusion", None) or {}
+        stored = stored_for(settings, getattr(getattr(checkpoint, "config", None), "diffusion", None) or {})
         chosen = {key: stored[key] for key in SAMPLING_SETTINGS if key in stored}
         chosen.update({key: value for key, value in settings.items() if value is not None})
-        if settings.get("guidance") is not None and settings.get("past_guidance") is None:
-            chosen.pop("past_guidance", None)  # a weight asked for is the weight of every segment
         generator = cls(
             checkpoint.model,
             checkpoint.normalizer,
@@ -171,12 +171,6 @@ class Generator:
         )
         generator.caption_index = getattr(checkpoint, "caption_index", None)
         return generator
-
-    def _guidance_for(self, cond) -> float:
-        """The guidance weight for a condition: `past_guidance` where it holds a past."""
-        if self.past_guidance is not None and bool(cond.has_past.any()):
-            return self.past_guidance
-        return self.guidance
 
     def sampling_defaults(self) -> dict:
         """This generator's steps, guidance and sampler: what a request that chooses none gets."""
@@ -275,7 +269,8 @@ class Generator:
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
         spread = self._spread(away_from, cond.frames)
         steps = self.steps if sampling.steps is None else sampling.steps
-        guidance = self._guidance_for(cond) if sampling.guidance is None else sampling.guidance
+        guidance = (guidance_weight(self.guidance, self.past_guidance, bool(cond.has_past.any()))
+                    if sampling.guidance is None else sampling.guidance)
         sampler = self.sampler if sampling.sampler is None else sampling.sampler
         last = None
         for last in sample_progressive(

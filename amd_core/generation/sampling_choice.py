@@ -46,6 +46,19 @@ def check_guidance(guidance) -> float:
     return float(guidance)
 
 
+def guidance_weight(guidance: float, past_guidance: float | None, has_past: bool) -> float:
+    """The weight a segment samples with: `past_guidance` where it continues a past and one is set."""
+    return past_guidance if has_past and past_guidance is not None else guidance
+
+
+def stored_for(asked, stored) -> dict:
+    """Stored sampling settings (a mapping) as the defaults of `asked` ones: a guidance asked for
+    without a past_guidance is every segment's weight, so the stored past_guidance is dropped."""
+    if asked.get("guidance") is not None and asked.get("past_guidance") is None:
+        return {key: value for key, value in stored.items() if key != "past_guidance"}
+    return dict(stored)
+
+
 def check_sampler(sampler) -> str:
     if sampler not in SAMPLER_LABELS:
         raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLER_LABELS)}")

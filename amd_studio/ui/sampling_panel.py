@@ -20,7 +20,8 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
-from amd_core.generation.sampling_choice import MAX_GUIDANCE, MAX_STEPS, SAMPLER_LABELS, SamplingChoice
+from amd_core.generation.sampling_choice import (MAX_GUIDANCE, MAX_STEPS, SAMPLER_LABELS, SamplingChoice, guidance_weight,
+                                              stored_for)
 from amd_studio.ui.undo import TimelineEditor
 
 INHERITED_GUIDANCE = -0.5  # the guidance box's "inherited" entry sits below every real weight
@@ -124,12 +125,11 @@ class SamplingPanel(QWidget):
         self._updating = True
         try:
             self.project.show_choice(project, self.model_defaults, "model's")
-            inherited = {**self.model_defaults, **project.to_json()}
-            # One weight per segment: the model's for a first segment or one after a past, unless
-            # the project asks for a weight of its own, which every segment then uses.
+            # One weight per segment: the one it samples with (a first segment has no past).
+            inherited = {**stored_for(project.to_json(), self.model_defaults), **project.to_json()}
             after_past = inherited.pop("past_guidance", None)
-            if project.guidance is None and after_past is not None and self.index:
-                inherited["guidance"] = after_past
+            if inherited.get("guidance") is not None:
+                inherited["guidance"] = guidance_weight(inherited["guidance"], after_past, bool(self.index))
             segment = timeline[self.index].sampling if self.index is not None else SamplingChoice()
             self.segment.show_choice(segment, inherited, "project's")
             self.segment_box.setEnabled(self.index is not None)
