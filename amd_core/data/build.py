@@ -52,7 +52,8 @@ from amd_core.data.windows import MAX_FRAMES, MIN_FRAMES, REPETITIVE_CONTENTS, w
 from amd_core.errors import AmdError, FileFormatError, InvalidInputError
 from amd_core.features import canonical_joints_to_features, canonicalize_joints, features_to_joints
 
-BUILDER_VERSION = 3  # 3: twelve or more phrasings per trained action, men and women as subjects, six captions a clip
+BUILDER_VERSION = 4  # 3: twelve or more phrasings per trained action, men and women as subjects, six captions a clip;
+# 4: waves also said without the word "wave" (a hand swaying side to side, rocking to and fro)
 DEFAULT_PARTNERS = 2
 OUTPUT_NAMES = (
     "new_joint_vecs", "new_joints", "texts", "train.txt", "val.txt", "test.txt", "all.txt",

@@ -53,7 +53,7 @@ VERBS = frozenset(
      "cup", "punch", "strike", "hit", "jab", "throw", "box", "swing", "kick", "slash", "cut",
      "chop", "slice", "sweep", "dance", "spin", "twirl", "sway", "groove", "perform", "keep",
      "make", "take", "give", "look", "seem", "appear", "stand", "straighten", "lower", "drop",
-     "come", "get", "sign", "flap", "shake", "wiggle", "swish", "lunge", "fight", "attack",
+     "come", "get", "sign", "flap", "shake", "wiggle", "swish", "lunge", "fight", "attack", "rock",
      "brandish", "wield", "carry", "drag", "lumber", "stumble", "swagger", "glide", "prance",
      "sashay", "bob", "thrust", "flail", "pump", "stand", "pull", "push", "face", "circle",
      "rotate", "pivot", "sidestep", "fold", "tilt", "drift", "flourish", "clap", "jump", "leap",
@@ -117,7 +117,7 @@ ADJECTIVES = frozenset(
 )
 ADVERBS = frozenset(
     {"forward", "forwards", "backward", "backwards", "back", "ahead", "away", "around", "again",
-     "sideways", "together", "steadily", "fro", "then", "now", "very", "quite", "rather", "too", "so", "just",
+     "sideways", "together", "steadily", "fro", "forth", "then", "now", "very", "quite", "rather", "too", "so", "just",
      "still", "slightly", "briefly", "repeatedly", "twice", "once", "high", "low", "overhead",
      "upward", "upwards", "downward", "downwards", "aside", "along", "about", "off", "out",
      "up", "down", "here", "there", "straight", "far", "fast", "hard", "well", "much",
