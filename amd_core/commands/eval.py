@@ -152,13 +152,12 @@ def run(args: argparse.Namespace) -> int:
 def _sampling_choices(args: argparse.Namespace) -> dict:
     """Guidance (first and after a past), sampler, eta, guidance mode and seam: the flags, else the checkpoint's."""
     from amd_core.checkpoint import find_checkpoint, read_verified_config
+    from amd_core.generation.sampling_choice import stored_for
 
     try:
         stored = read_verified_config(find_checkpoint(args.model)).diffusion
     except Exception:  # an unreadable checkpoint is reported by the evaluation itself
         stored = {}
-    from amd_core.generation.sampling_choice import stored_for
-
     stored = stored_for(vars(args), stored)
     choices = {}
     for name in ("guidance", "past_guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
