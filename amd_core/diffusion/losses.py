@@ -45,6 +45,14 @@ planar travel, averaged over the valid frames) against the real motion's, square
 0.25 m/s. The paper's velocity term scores each frame, and trades a slower root for quieter
 feet; pace holds the clip's travel and leaves the root free to surge and settle within the
 stride, so a foot term beside it can be met only by legs that stride with the root.
+A last one, also off by default: preserve, the paper's five terms scored against what a frozen
+*teacher* (the model a stage starts from) predicts from the same noisy motion, timestep and
+condition, instead of against the real motion. Every fine-tuning from the default so far lost
+its timeline bows first, whichever term was added (34 -> 24-27 of 39); this term holds a
+stage near what the teacher already does while the foot terms change what they target.
+`training_losses` takes the teacher as `teacher`; the teacher sees the same random text mask as
+the student (its generator is replayed) and no dropout.
+
 `training_losses` draws the timestep, the noise and the unconditional rows (a share
 `model.config.cond_drop_prob` of the batch, for classifier-free guidance) from `generator`.
 """
@@ -67,7 +75,7 @@ from amd_core.rotations import qinv, qrot
 from amd_core.skeleton import FOOT_JOINTS
 
 LOSS_TERMS = ("height", "positions", "rotations", "velocities", "foot", "foot_skate", "foot_slide", "foot_stance",
-              "pace")
+              "pace", "preserve")
 _GATES = ("foot_slide_below_t", "foot_stance_below_t")
 
 
@@ -84,6 +92,7 @@ class LossWeights:
     foot_slide: float = 0.0
     foot_stance: float = 0.0
     pace: float = 0.0
+    preserve: float = 0.0
     # foot_slide / foot_stance only on samples noised to a timestep below these: from a noisier
     # one the contact timing is a guess, and matching guessed foot velocities teaches slower travel.
     foot_slide_below_t: int = 1000
@@ -224,23 +233,10 @@ def pace(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: 
     return (error * clips).sum() / clips.sum().clamp_min(1.0)
 
 
-def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
-                      weights: LossWeights = LossWeights(),
-                      stats: FeatureStatistics | None = None,
-                      t: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-    """The named terms of Eq. 8-12 (and foot_skate / foot_slide / foot_stance / pace, with `stats`) and their weighted total, over valid frames only.
-
-    `t` (B,), the timesteps the predictions were made from, gates foot_slide and foot_stance
-    (`foot_slide_below_t`, `foot_stance_below_t`).
-    """
-    if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
-        raise InvalidInputError(
-            f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, {FEATURE_DIM})")
-    if frame_mask.shape != pred.shape[:2]:
-        raise InvalidInputError(f"frame_mask {tuple(frame_mask.shape)} must be {tuple(pred.shape[:2])}")
-    weight = frame_mask.to(torch.float32)
+def _paper_terms(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Eq. 8-12: the squared error of each part of the feature row, over the valid frames."""
     layout = FeatureLayout
-    terms = {
+    return {
         "height": _masked_mse(pred, target, weight, layout.root_y),
         "positions": _masked_mse(pred, target, weight, layout.ric),
         "rotations": _masked_mse(pred, target, weight, layout.rot6d),
@@ -249,6 +245,38 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
                        + _masked_mse(pred, target, weight, layout.local_vel)),
         "foot": _masked_mse(pred, target, weight, layout.foot_contact),
     }
+
+
+def preserve(pred: torch.Tensor, teacher_pred: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """The paper's five terms, summed, against the teacher's prediction (held fixed) instead of the data."""
+    return sum(_paper_terms(pred, teacher_pred.detach(), weight).values())
+
+
+def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torch.Tensor,
+                      weights: LossWeights = LossWeights(),
+                      stats: FeatureStatistics | None = None,
+                      t: torch.Tensor | None = None,
+                      teacher_pred: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    """The named terms of Eq. 8-12 (and foot_skate / foot_slide / foot_stance / pace, with `stats`) and their weighted total, over valid frames only.
+
+    `t` (B,), the timesteps the predictions were made from, gates foot_slide and foot_stance
+    (`foot_slide_below_t`, `foot_stance_below_t`); `teacher_pred`, a frozen model's prediction
+    of the same rows, gives the preserve term.
+    """
+    if pred.shape != target.shape or pred.shape[-1] != FEATURE_DIM:
+        raise InvalidInputError(
+            f"prediction {tuple(pred.shape)} and target {tuple(target.shape)} must both be (B, F, {FEATURE_DIM})")
+    if frame_mask.shape != pred.shape[:2]:
+        raise InvalidInputError(f"frame_mask {tuple(frame_mask.shape)} must be {tuple(pred.shape[:2])}")
+    weight = frame_mask.to(torch.float32)
+    terms = _paper_terms(pred, target, weight)
+    if weights.preserve > 0 and teacher_pred is None:
+        raise InvalidInputError("the preserve term needs the teacher's prediction: pass teacher_pred "
+                                "(in training: a stage with init_from, whose model is the teacher)")
+    if teacher_pred is not None:
+        if teacher_pred.shape != pred.shape:
+            raise InvalidInputError(f"teacher prediction {tuple(teacher_pred.shape)} must match {tuple(pred.shape)}")
+        terms["preserve"] = preserve(pred, teacher_pred, weight)
     if (weights.foot_skate > 0 or weights.foot_slide > 0 or weights.foot_stance > 0 or weights.pace > 0) and stats is None:
         raise InvalidInputError("the foot_skate, foot_slide, foot_stance and pace terms need the feature statistics (Mean/Std): pass stats")
     if stats is not None:
@@ -277,8 +305,13 @@ def training_losses(
     t: torch.Tensor | None = None,
     noise: torch.Tensor | None = None,
     stats: FeatureStatistics | None = None,
+    teacher: AmdDenoiser | None = None,
 ) -> dict[str, torch.Tensor]:
-    """Noise x0 (B,F,263, normalised) to a random timestep, predict it back, score the prediction."""
+    """Noise x0 (B,F,263, normalised) to a random timestep, predict it back, score the prediction.
+
+    With `teacher` (a frozen model of the same kind, in eval mode) the preserve term scores the
+    prediction against the teacher's from the same noisy motion, condition and text mask.
+    """
     b, device = x0.shape[0], x0.device
     if x0.shape[:2] != cond.frame_mask.shape:
         raise InvalidInputError(
@@ -290,5 +323,27 @@ def training_losses(
     drop = torch.rand(b, generator=generator, device=device) < model.config.cond_drop_prob
     cond = cond.with_drop(cond.drop | drop)
     x_t = schedule.q_sample(x0, t, noise)
+    mask_state = generator.get_state() if generator is not None else None
     pred = model(x_t, t, cond, generator=generator)
-    return motion_loss_terms(pred, x0, cond.frame_mask, weights, stats, t)
+    teacher_pred = None
+    if teacher is not None:
+        teacher_pred = _teacher_prediction(teacher, x_t, t, cond, mask_state, training=model.training)
+    return motion_loss_terms(pred, x0, cond.frame_mask, weights, stats, t, teacher_pred)
+
+
+def _teacher_prediction(teacher: AmdDenoiser, x_t: torch.Tensor, t: torch.Tensor, cond: DenoiserCondition,
+                        mask_state: torch.Tensor | None, training: bool) -> torch.Tensor:
+    """The teacher's x0 estimate of the rows the student saw: the same text mask, no dropout."""
+    replay = None
+    if mask_state is not None:
+        replay = torch.Generator(device=x_t.device)
+        replay.set_state(mask_state)
+    # Only the top module in train mode: it draws the random text mask from `replay` as the
+    # student did, while every layer below (dropout, attention dropout) stays in eval mode.
+    teacher.eval()
+    teacher.training = training
+    try:
+        with torch.no_grad():
+            return teacher(x_t, t, cond, generator=replay)
+    finally:
+        teacher.eval()

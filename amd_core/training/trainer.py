@@ -13,6 +13,7 @@ Resuming restores weights, optimizer, step, loss history and every RNG, so 2 ste
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -126,6 +127,20 @@ def _load_initial_weights(model: AmdDenoiser, source: str) -> None:
             f"unexpected {list(unexpected)[:3]}); fine-tune from a model of the same sizes")
 
 
+def _teacher(model_config: DenoiserConfig, config: TrainingConfig, device: torch.device) -> AmdDenoiser:
+    """The frozen model the preserve term holds a stage near: the weights the stage starts from.
+
+    Loaded from `init_from` on a resumed run too, so the teacher never drifts with the student.
+    """
+    if not config.init_from:
+        raise InvalidInputError("the preserve loss term holds a stage near the model it starts from: "
+                                "give init_from (a checkpoint or a run folder), or set preserve to 0")
+    teacher = AmdDenoiser(model_config).to(device)
+    _load_initial_weights(teacher, config.init_from)
+    teacher.requires_grad_(False)
+    return teacher.eval()
+
+
 def validation_loss(model: AmdDenoiser, data: SegmentPool, table: TextEmbeddingTable,
                     rows: dict[str, int], config: TrainingConfig, schedule: GaussianSchedule,
                     weights: LossWeights, device: torch.device, bf16: bool,
@@ -226,6 +241,11 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
 
     schedule = GaussianSchedule()
     weights = LossWeights.from_dict(config.loss_weights)
+    teacher = _teacher(model_config, config, device) if weights.preserve > 0 else None
+    if teacher is not None and music is not None:
+        teacher.set_music_statistics(torch.from_numpy(music.mean), torch.from_numpy(music.std))
+    # Validation scores the data terms only, so its loss stays comparable with runs without a teacher.
+    val_weights = dataclasses.replace(weights, preserve=0.0)
     stats = FeatureStatistics(torch.from_numpy(data.normalizer.mean), torch.from_numpy(data.normalizer.std)).to(device)
     network = dist_tools.wrap_model(model, group)
     network.config = model_config  # training_losses reads the drop rate from model.config
@@ -254,7 +274,8 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         batch = _batch(train_pool, table, rows, config, model_config.max_past_frames, batch_rng, device,
                        music.train if music is not None else None)
         with _autocast(device, config.bf16):
-            terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng, stats=stats)
+            terms = training_losses(network, schedule, batch.x0, batch.cond, weights, batch_rng, stats=stats,
+                                    teacher=teacher)
         loss = terms["total"]
         if not torch.isfinite(loss):
             raise InvalidInputError(
@@ -278,7 +299,7 @@ def _train(data_dir: Path, out_dir: Path, config: TrainingConfig, group: dist_to
         if group.is_main and (step % config.val_every == 0 or step == config.steps) and data.val.clips:
             val_model = ema.averaged if ema is not None else model
             history["val"].append([step, validation_loss(val_model, data.val, table, rows, config,
-                                                         schedule, weights, device, config.bf16,
+                                                         schedule, val_weights, device, config.bf16,
                                                          music.val if music is not None else None, stats)])
             if progress is not None:
                 progress.write(f"step {step}: val loss {history['val'][-1][1]:.4f}")

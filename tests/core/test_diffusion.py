@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -444,3 +445,43 @@ def test_foot_skate_scores_a_planted_foot_that_drifts():
     assert float(motion_loss_terms(sliding, target, mask, weights, stats)["foot_skate"]) == 0.0
     with pytest.raises(InvalidInputError, match="statistics"):
         motion_loss_terms(sliding, target, mask, weights)
+
+
+def test_preserve_holds_the_student_to_the_teacher_not_to_the_data(model, cond):
+    """A student identical to its teacher reads zero however far both are from the data; a changed one does not."""
+    schedule = GaussianSchedule()
+    x0 = torch.randn(2, 24, 263, generator=_gen(3))
+    teacher = AmdDenoiser(TINY).eval()
+    teacher.load_state_dict(model.state_dict())
+    student = model.train()
+    weights = LossWeights(preserve=1.0)
+    same = training_losses(student, schedule, x0, cond, weights, _gen(4), teacher=teacher)
+    assert float(same["preserve"]) < 1e-10 and float(same["positions"]) > 0.1
+    with torch.no_grad():
+        student.motion_out.bias.add_(0.05)  # the output projection: every channel moves
+    moved = training_losses(student, schedule, x0, cond, weights, _gen(4), teacher=teacher)
+    assert float(moved["preserve"]) > 1e-4
+    moved["total"].backward()
+    assert student.motion_out.weight.grad is not None and teacher.motion_out.weight.grad is None
+    with pytest.raises(InvalidInputError, match="teacher"):
+        training_losses(student, schedule, x0, cond, weights, _gen(4))
+
+
+def test_the_teacher_sees_the_students_text_mask():
+    """Rows whose text the student's random mask dropped are dropped for the teacher too."""
+    config = dataclasses.replace(TINY, text_mask_prob=0.5)
+    torch.manual_seed(0)
+    student = AmdDenoiser(config).train()
+    teacher = AmdDenoiser(config).eval()
+    teacher.load_state_dict(student.state_dict())
+    g = _gen(9)
+    cond = DenoiserCondition.create(torch.randn(8, TEXT_DIM, generator=g), 24)
+    x0 = torch.randn(8, 24, 263, generator=g)
+    terms = training_losses(student, GaussianSchedule(), x0, cond, LossWeights(preserve=1.0), _gen(5), teacher=teacher)
+    assert float(terms["preserve"]) < 1e-10
+    # The mask did drop rows: the same inputs with every text kept predict otherwise.
+    t = torch.full((8,), 300)
+    x_t = GaussianSchedule().q_sample(x0, t, torch.randn(x0.shape, generator=_gen(6)))
+    with torch.no_grad():
+        masked, kept = student(x_t, t, cond, generator=_gen(5)), teacher(x_t, t, cond)
+    assert not torch.allclose(masked, kept)

@@ -122,6 +122,26 @@ def test_resume_without_a_saved_state_is_refused(dataset, tmp_path, capsys):
     assert "holds no training state" in capsys.readouterr().err
 
 
+def test_a_stage_held_near_its_teacher_stays_nearer_to_it(dataset, tmp_path, capsys):
+    """preserve: the stage's weights move less from the model it starts from; without one it is refused."""
+    start = tmp_path / "start"
+    assert run_train("--data", str(dataset), "--out", str(start), "--config", str(tiny_config(tmp_path)),
+                     "--steps", "2") == 0
+    teacher = load_file(str(start / "model.safetensors"))
+    moved = {}
+    for name, weight in (("free", 0.0), ("held", 50.0)):
+        config = tiny_config(tmp_path, steps=12, learning_rate=3e-3, init_from=str(start), val_every=100,
+                             checkpoint_every=100, loss_weights={"preserve": weight})
+        assert run_train("--data", str(dataset), "--out", str(tmp_path / name), "--config", str(config)) == 0
+        stage = load_file(str(tmp_path / name / "model.safetensors"))
+        moved[name] = sum(float((stage[k] - teacher[k]).pow(2).sum()) for k in stage if k.startswith("denoiser."))
+    assert moved["held"] < 0.8 * moved["free"]
+    capsys.readouterr()
+    alone = tiny_config(tmp_path, loss_weights={"preserve": 1.0})
+    assert run_train("--data", str(dataset), "--out", str(tmp_path / "alone"), "--config", str(alone)) == 2
+    assert "init_from" in capsys.readouterr().err
+
+
 def test_bad_configs_name_the_file_and_the_problem(tmp_path):
     unknown = tmp_path / "unknown.json"
     unknown.write_text(json.dumps({"stepz": 10}))
