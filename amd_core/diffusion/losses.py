@@ -45,6 +45,9 @@ planar travel, averaged over the valid frames) against the real motion's, square
 0.25 m/s. The paper's velocity term scores each frame, and trades a slower root for quieter
 feet; pace holds the clip's travel and leaves the root free to surge and settle within the
 stride, so a foot term beside it can be met only by legs that stride with the root.
+Held to the clip's mean, diagonal and backward walks still slowed or stood under the foot
+terms (walks bearing right 11/12 -> 4/12 on the benchmark); `pace_window` (frames) scores the
+mean of each run of that many frames instead, so travel is held second by second.
 A last one, also off by default: preserve, the paper's five terms scored against what a frozen
 *teacher* (the model a stage starts from) predicts from the same noisy motion, timestep and
 condition, instead of against the real motion. Every fine-tuning from the default so far lost
@@ -93,6 +96,8 @@ class LossWeights:
     foot_stance: float = 0.0
     pace: float = 0.0
     preserve: float = 0.0
+    # pace over runs of this many frames (0: the whole clip), so travel is held per second.
+    pace_window: int = 0
     # foot_slide / foot_stance only on samples noised to a timestep below these: from a noisier
     # one the contact timing is a guess, and matching guessed foot velocities teaches slower travel.
     foot_slide_below_t: int = 1000
@@ -109,6 +114,8 @@ class LossWeights:
         if not isinstance(self.foot_stance_moves_root, bool):
             raise InvalidInputError(
                 f"LossWeights.foot_stance_moves_root must be true or false, got {self.foot_stance_moves_root!r}")
+        if not isinstance(self.pace_window, int) or self.pace_window < 0:
+            raise InvalidInputError(f"LossWeights.pace_window must be a whole number of frames >= 0, got {self.pace_window!r}")
         for gate in _GATES:
             value = getattr(self, gate)
             if not isinstance(value, int) or not 1 <= value <= 1000:
@@ -122,7 +129,7 @@ class LossWeights:
         unknown = sorted(set(data) - {f.name for f in dataclasses.fields(cls)})
         if unknown:
             raise InvalidInputError(
-                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)}, foot_stance_moves_root)")
+                f"LossWeights: unknown terms {unknown}; the terms are {list(LOSS_TERMS)} (and the gates {list(_GATES)}, foot_stance_moves_root, pace_window)")
         return cls(**dict(data))
 
 
@@ -219,18 +226,31 @@ def foot_stance(pred: torch.Tensor, weight: torch.Tensor, stats: FeatureStatisti
     return (excess.pow(2) * contact).sum() / contact.sum().clamp_min(1.0)
 
 
-def pace(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics) -> torch.Tensor:
-    """Squared error of each clip's mean planar root velocity (facing frame), in units of 0.25 m/s."""
+def pace(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor, stats: FeatureStatistics,
+         window: int = 0) -> torch.Tensor:
+    """Squared error of the mean planar root velocity (facing frame), in units of 0.25 m/s.
+
+    `window` 0: one mean for the whole clip. Otherwise the mean of each run of `window` frames
+    (the last one shorter), weighed by its valid frames: a walk that keeps its average speed
+    but stands for half the clip, or turns a diagonal into a straight line for a second, pays.
+    """
     part = FeatureLayout.root_lin_vel
-    frames = weight.sum(dim=1).clamp_min(1.0)[:, None]  # (B, 1)
+    b, f = weight.shape
+    size = f if window <= 0 else window
+    count = -(-f // size)
+    pad = count * size - f
+    frames = torch.nn.functional.pad(weight, (0, pad)).reshape(b, count, size).sum(dim=2)  # (B, W)
 
     def travel(rows: torch.Tensor) -> torch.Tensor:
-        velocity = rows[..., part].float() * stats.std[part] + stats.mean[part]  # metres per frame
-        return (velocity * weight[..., None]).sum(dim=1) / frames * (FPS / _SLIDE_SPEED_UNIT)
+        velocity = (rows[..., part].float() * stats.std[part] + stats.mean[part]) * weight[..., None]  # metres per frame
+        velocity = torch.nn.functional.pad(velocity, (0, 0, 0, pad)).reshape(b, count, size, -1).sum(dim=2)
+        return velocity / frames.clamp_min(1.0)[..., None] * (FPS / _SLIDE_SPEED_UNIT)
 
-    clips = (weight.sum(dim=1) > 0).float()
-    error = (travel(pred) - travel(target)).pow(2).sum(-1)
-    return (error * clips).sum() / clips.sum().clamp_min(1.0)
+    error = (travel(pred) - travel(target)).pow(2).sum(-1)  # (B, W)
+    if window <= 0:
+        clips = (frames > 0).float()
+        return (error * clips).sum() / clips.sum().clamp_min(1.0)
+    return (error * frames).sum() / frames.sum().clamp_min(1.0)
 
 
 def _paper_terms(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> dict[str, torch.Tensor]:
@@ -289,7 +309,7 @@ def motion_loss_terms(pred: torch.Tensor, target: torch.Tensor, frame_mask: torc
             samples = None if t is None else t < weights.foot_stance_below_t
             terms["foot_stance"] = foot_stance(pred, weight, stats, samples, weights.foot_stance_moves_root)
         if weights.pace > 0:
-            terms["pace"] = pace(pred, target, weight, stats)
+            terms["pace"] = pace(pred, target, weight, stats, weights.pace_window)
     terms["total"] = sum(getattr(weights, name) * terms[name] for name in LOSS_TERMS if name in terms)
     return terms
 

@@ -397,6 +397,30 @@ def test_pace_holds_a_clips_travel_but_not_its_frame_by_frame_surge():
         motion_loss_terms(slower, target, mask, weights)
 
 
+def test_pace_per_window_sees_a_walk_that_stands_half_the_clip():
+    """Windowed pace: half the clip at twice the speed, half standing, matches the clip's mean
+    (clip pace 0) but not each second's; a surge within a window still costs nothing."""
+    from amd_core.diffusion.losses import FeatureStatistics, LossWeights, motion_loss_terms
+    from amd_core.features import FeatureLayout
+
+    stats = FeatureStatistics(torch.zeros(263), torch.ones(263))
+    forward = FeatureLayout.root_lin_vel.start + 1
+    target = torch.zeros(1, 40, 263)
+    target[..., forward] = 0.05  # 1 m/s throughout
+    mask = torch.ones(1, 40, dtype=torch.bool)
+    halves = target.clone()
+    halves[0, :20, forward], halves[0, 20:, forward] = 0.1, 0.0
+    clip, windowed = LossWeights(pace=1.0), LossWeights(pace=1.0, pace_window=20)
+    assert float(motion_loss_terms(halves, target, mask, clip, stats)["pace"]) == pytest.approx(0.0, abs=1e-9)
+    # each window 4 units of 0.25 m/s off: 16
+    assert float(motion_loss_terms(halves, target, mask, windowed, stats)["pace"]) == pytest.approx(16.0, rel=1e-4)
+    surging = target.clone()
+    surging[0, ::2, forward], surging[0, 1::2, forward] = 0.08, 0.02
+    assert float(motion_loss_terms(surging, target, mask, windowed, stats)["pace"]) == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(InvalidInputError, match="pace_window"):
+        LossWeights(pace_window=-1)
+
+
 def test_foot_slide_measures_the_feet_the_decoder_draws():
     """The loss decodes only the feet, row pair by row pair: the same steps as decoding the whole motion."""
     from amd_core.diffusion.losses import FeatureStatistics, _decoded_foot_steps
