@@ -343,7 +343,8 @@ def training_losses(
     drop = torch.rand(b, generator=generator, device=device) < model.config.cond_drop_prob
     cond = cond.with_drop(cond.drop | drop)
     x_t = schedule.q_sample(x0, t, noise)
-    mask_state = generator.get_state() if generator is not None else None
+    # The teacher replays the student's text-mask draws; the state is copied only when there is one.
+    mask_state = generator.get_state() if generator is not None and teacher is not None else None
     pred = model(x_t, t, cond, generator=generator)
     teacher_pred = None
     if teacher is not None:
