@@ -81,6 +81,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--plant-feet", type=float, default=None, metavar="SHARE",
                         help="take this share (0..1) of a planted foot's slip out of the root's travel "
                              "(0 = the model's own travel; default: the model's)")
+    parser.add_argument("--snap", type=float, default=None, metavar="STRENGTH",
+                        help="pull each prompt toward its nearest training captions, 0..1 (0 = as written, "
+                             "1 = their embeddings only; helps prompts in unusual words, costs ones near the "
+                             "captions; default: the model's, 0 for the default model)")
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
@@ -274,7 +278,7 @@ def run(args: argparse.Namespace) -> int:
     generator = Generator.from_checkpoint(
         checkpoint, steps=steps, guidance=args.guidance, past_guidance=args.past_guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
-        condition_noise=args.variation, plant_feet=args.plant_feet,
+        condition_noise=args.variation, plant_feet=args.plant_feet, prompt_snap=args.snap,
         dtype=sampling_dtype(args.precision))
     if analysis is not None:
         requests, dance = plan.requests(analysis(), args.seed, args.beat_guidance)
@@ -283,6 +287,10 @@ def run(args: argparse.Namespace) -> int:
         familiarity = generator.familiarity(prompt)
         if familiarity is not None and familiarity.warning():
             print(f"warning: {familiarity.warning()}")
+        snapped = generator.snapped(prompt)
+        if snapped is not None:
+            toward = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in snapped.toward[:3])
+            print(f"'{prompt}' is performed toward: {toward}")
     results = []
     bar = tqdm(total=len(requests) * generator.steps, desc="amd generate", unit="step", disable=args.no_progress)
     with bar:

@@ -43,11 +43,12 @@ from amd_core.generation.requests import (
     check_prompt,
 )
 from amd_core.text.encoder import TextEncoder
+from amd_core.text.prompt_snap import SnappedPrompt, snap_prompt
 
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
 SAMPLING_SETTINGS = ("steps", "guidance", "past_guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
-                     "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace")
+                     "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace", "prompt_snap")
 
 
 class Generator:
@@ -76,6 +77,7 @@ class Generator:
         plant_pace: float = KEEP_PACE,
         take_spread: float = 0.0,
         stance_hold: float = 0.0,
+        prompt_snap: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -139,6 +141,11 @@ class Generator:
             raise InvalidInputError(f"stance_hold must lie in 0..1 (0 = off), got {stance_hold!r}")
         # How firmly the planted feet of the sampler's estimates are held (amd_core.generation.stance_hold).
         self.stance_hold = float(stance_hold)
+        if not (isinstance(prompt_snap, (int, float)) and 0.0 <= prompt_snap <= 1.0):
+            raise InvalidInputError(f"prompt_snap must lie in 0..1 (0 = the prompt as written), got {prompt_snap!r}")
+        # How far a prompt is pulled toward its nearest training captions (amd_core.text.prompt_snap);
+        # it needs the checkpoint's caption index and does nothing without one.
+        self.prompt_snap = float(prompt_snap)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -148,7 +155,15 @@ class Generator:
         or None when the checkpoint carries no caption index."""
         if self.caption_index is None:
             return None
-        return self.caption_index.nearest(self.embed([prompt])[0].float().cpu().numpy(), check_prompt(prompt))
+        return self.caption_index.nearest(self._encode([prompt])[0].float().cpu().numpy(), check_prompt(prompt))
+
+    def snapped(self, prompt: str) -> SnappedPrompt | None:
+        """What the prompt is conditioned on when `prompt_snap` is on: the captions it is pulled
+        toward and the embedding; None when snapping is off or the checkpoint has no captions."""
+        if self.prompt_snap <= 0 or self.caption_index is None:
+            return None
+        prompt = check_prompt(prompt)
+        return snap_prompt(self._encode([prompt])[0].float().cpu().numpy(), prompt, self.caption_index, self.prompt_snap)
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
@@ -187,8 +202,18 @@ class Generator:
 
     # -- inputs -------------------------------------------------------------------------------
 
-    def embed(self, prompts: Sequence[str]) -> torch.Tensor:
+    def _encode(self, prompts: Sequence[str]) -> torch.Tensor:
+        """The text encoder's own embeddings of the prompts (N, D)."""
         return self.text_encoder.encode([check_prompt(p) for p in prompts]).embeddings.to(self.device)
+
+    def embed(self, prompts: Sequence[str]) -> torch.Tensor:
+        """The embeddings the model is conditioned on: the encoder's, snapped when `prompt_snap` is on."""
+        embeddings = self._encode(prompts)
+        if self.prompt_snap <= 0 or self.caption_index is None:
+            return embeddings
+        rows = [snap_prompt(row.float().cpu().numpy(), prompt, self.caption_index, self.prompt_snap).embedding
+                for row, prompt in zip(embeddings, prompts)]
+        return torch.from_numpy(np.stack(rows)).to(device=self.device, dtype=embeddings.dtype)
 
     @property
     def takes_music(self) -> bool:

@@ -297,6 +297,10 @@ class Inspector(QWidget):
                     warn = True
                 shown = ", ".join(f"'{caption}' {similarity:.2f}" for caption, similarity in familiarity.nearest)
                 lines.append(f"Nearest training captions: {shown}")
+            snapped = check.snapped
+            if snapped is not None and snapped.toward:
+                shown = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in snapped.toward[:3])
+                lines.append(f"Performed toward ({snapped.strength:.0%} snap): {shown}")
             if check.truncated:
                 lines.append(f"⚠ The text encoder reads only the first {check.max_tokens} tokens of this prompt: "
                              "the rest is ignored")

@@ -254,6 +254,7 @@ class PromptCheck:
     familiarity: Any  # amd_core.text.familiarity.Familiarity | None
     truncated: bool
     max_tokens: int
+    snapped: Any = None  # amd_core.text.prompt_snap.SnappedPrompt | None: the captions it is pulled toward
 
 
 def check_prompt_with(generator, prompt: str) -> PromptCheck:
@@ -264,7 +265,8 @@ def check_prompt_with(generator, prompt: str) -> PromptCheck:
     with warnings.catch_warnings():  # said in the inspector, not only on the terminal
         warnings.simplefilter("ignore")
         truncated = bool(encoder.encode([prompt]).truncated[0])
-    return PromptCheck(prompt, familiarity, truncated, int(getattr(encoder, "max_tokens", 0)))
+    snapped = generator.snapped(prompt)
+    return PromptCheck(prompt, familiarity, truncated, int(getattr(encoder, "max_tokens", 0)), snapped)
 
 
 class PredictionWorker(QObject):

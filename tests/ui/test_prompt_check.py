@@ -74,3 +74,12 @@ def test_a_model_without_captions_shows_no_comparison(make_studio, qtbot, loaded
     assert loaded_model.generator.caption_index is None
     window = make_studio(timeline_of("a person walks forward"))
     assert familiarity_text(window, qtbot, 0) == ""
+
+
+def test_a_snapping_model_shows_the_captions_a_prompt_is_performed_toward(make_studio, qtbot, with_captions,
+                                                                           loaded_model, monkeypatch):
+    monkeypatch.setattr(loaded_model.generator, "prompt_snap", 1.0)
+    window = make_studio(timeline_of("someone flutters the right palm"))
+    text = familiarity_text(window, qtbot, 0)
+    performed = [line for line in text.split("\n") if line.startswith("Performed toward (100% snap):")]
+    assert performed and performed[0].split(": ", 1)[1].startswith("'a person waves the right hand'")
