@@ -12,8 +12,12 @@ near captions of the right hand), so a prompt is pulled only toward captions tha
 same sides: left, right, both words or neither. Where no caption does, all are candidates.
 
 Measured on the tuning prompts (`benchmarks/tuning_prompts.json`, 29 paraphrases x 2 seeds,
-default checkpoint): performed alone 29/58 without snapping, 34/58 at strength 0.6, 37-38/58
-at strength 1; one 40-segment timeline 18/40 -> 23/40.
+default checkpoint): performed alone 29/58 without snapping, 34/58 at strength 0.6, 37-39/58
+at strength 1; one 40-segment timeline 18/40 -> 23/40. On the benchmark's prompts, worded
+nearer the captions, strength 1 cost more than it gave (alone 151 -> 126/168, timelines
+102 -> 84/120: "walks forward drifting left" was pulled toward turning captions), so it is
+off unless asked for (`amd generate --snap`, a checkpoint's `prompt_snap`): a tool for the
+prompt that is not performed as written.
 """
 
 from __future__ import annotations
