@@ -318,6 +318,7 @@ def _sampling(reader: _Reader, raw: dict, where: str) -> SamplingChoice:
             steps=reader.get(raw, "steps", (int, type(None)), where, default=None),
             guidance=reader.get(raw, "guidance", (int, float, type(None)), where, default=None),
             sampler=reader.get(raw, "sampler", (str, type(None)), where, default=None),
+            prompt_snap=reader.get(raw, "prompt_snap", (int, float, type(None)), where, default=None),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None

@@ -157,13 +157,15 @@ class Generator:
             return None
         return self.caption_index.nearest(self._encode([prompt])[0].float().cpu().numpy(), check_prompt(prompt))
 
-    def snapped(self, prompt: str) -> SnappedPrompt | None:
-        """What the prompt is conditioned on when `prompt_snap` is on: the captions it is pulled
-        toward and the embedding; None when snapping is off or the checkpoint has no captions."""
-        if self.prompt_snap <= 0 or self.caption_index is None:
+    def snapped(self, prompt: str, snap: float | None = None) -> SnappedPrompt | None:
+        """What the prompt is conditioned on at `snap` (None: this generator's `prompt_snap`): the
+        captions it is pulled toward and the embedding; None when that is 0 or the checkpoint has
+        no captions."""
+        snap = self.prompt_snap if snap is None else snap
+        if snap <= 0 or self.caption_index is None:
             return None
         prompt = check_prompt(prompt)
-        return snap_prompt(self._encode([prompt])[0].float().cpu().numpy(), prompt, self.caption_index, self.prompt_snap)
+        return snap_prompt(self._encode([prompt])[0].float().cpu().numpy(), prompt, self.caption_index, snap)
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Any, **settings: Any) -> "Generator":
@@ -188,9 +190,9 @@ class Generator:
         return generator
 
     def sampling_defaults(self) -> dict:
-        """This generator's steps, guidance and sampler: what a request that chooses none gets."""
+        """This generator's steps, guidance, sampler and prompt snap: what a request that chooses none gets."""
         return {"steps": self.steps, "guidance": self.guidance, "past_guidance": self.past_guidance,
-                "sampler": self.sampler}
+                "sampler": self.sampler, "prompt_snap": self.prompt_snap}
 
     @property
     def past_frames(self) -> int:
@@ -206,12 +208,14 @@ class Generator:
         """The text encoder's own embeddings of the prompts (N, D)."""
         return self.text_encoder.encode([check_prompt(p) for p in prompts]).embeddings.to(self.device)
 
-    def embed(self, prompts: Sequence[str]) -> torch.Tensor:
-        """The embeddings the model is conditioned on: the encoder's, snapped when `prompt_snap` is on."""
+    def embed(self, prompts: Sequence[str], snap: float | None = None) -> torch.Tensor:
+        """The embeddings the model is conditioned on: the encoder's, snapped by `snap` (None: this
+        generator's `prompt_snap`) toward the training captions."""
         embeddings = self._encode(prompts)
-        if self.prompt_snap <= 0 or self.caption_index is None:
+        snap = self.prompt_snap if snap is None else snap
+        if snap <= 0 or self.caption_index is None:
             return embeddings
-        rows = [snap_prompt(row.float().cpu().numpy(), prompt, self.caption_index, self.prompt_snap).embedding
+        rows = [snap_prompt(row.float().cpu().numpy(), prompt, self.caption_index, snap).embedding
                 for row, prompt in zip(embeddings, prompts)]
         return torch.from_numpy(np.stack(rows)).to(device=self.device, dtype=embeddings.dtype)
 
@@ -219,10 +223,10 @@ class Generator:
     def takes_music(self) -> bool:
         return getattr(self.model.config, "music_dim", 0) > 0
 
-    def _embed_or_none(self, prompt: str) -> tuple[torch.Tensor, bool]:
+    def _embed_or_none(self, prompt: str, snap: float | None = None) -> tuple[torch.Tensor, bool]:
         """The prompt's embedding, or zeros and False for an empty prompt (a music-only segment)."""
         if prompt:
-            return self.embed([prompt]), True
+            return self.embed([prompt], snap), True
         return torch.zeros(1, self.model.config.text_dim, device=self.device), False
 
     def predict_duration(self, prompt: str) -> DurationEstimate:
@@ -243,8 +247,11 @@ class Generator:
         return self._normalised(previous.features[-self.past_frames :] if rows is None else rows)[None]
 
     def condition(self, prompt: str, frames: int, previous: SegmentResult | None,
-                  music: np.ndarray | None = None, past_rows: np.ndarray | None = None) -> DenoiserCondition:
-        text, has_text = self._embed_or_none(prompt)
+                  music: np.ndarray | None = None, past_rows: np.ndarray | None = None,
+                  snap: float | None = None) -> DenoiserCondition:
+        """`snap` (None: `prompt_snap`) pulls this prompt toward the training captions; the
+        previous segment's prompt is taken at this generator's own setting."""
+        text, has_text = self._embed_or_none(prompt, snap)
         extra: dict[str, Any] = {}
         if music is not None:
             if not self.takes_music:
@@ -343,7 +350,7 @@ class Generator:
         if joined and self.seam == "prefix":
             stream = self._sample_with_prefix(request, frames, previous, index, correction, hold_feet)
         else:
-            cond = self.condition(request.prompt, frames, previous, request.music)
+            cond = self.condition(request.prompt, frames, previous, request.music, snap=request.sampling.prompt_snap)
             stream = self.sample_features(cond, request.seed, index, correction=correction,
                                           sampling=request.sampling, away_from=request.away_from,
                                           hold_feet=hold_feet)
@@ -420,7 +427,8 @@ class Generator:
         music = request.music
         if music is not None and rows:
             music = np.concatenate([np.repeat(music[:1], rows, axis=0), music], axis=0)
-        cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past)
+        cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past,
+                              snap=request.sampling.prompt_snap)
         values = torch.zeros(1, frames + rows, self.model.config.feature_dim, device=self.device)
         values[0, :rows] = self._normalised(prefix)
         mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)

@@ -1,4 +1,5 @@
-"""The sampling settings a person chooses for a project or one segment: steps, guidance, sampler.
+"""The sampling settings a person chooses for a project or one segment: steps, guidance, sampler
+and how far the prompt is snapped toward the training captions.
 
     project = SamplingChoice(steps=20)                 # the rest: what the model's checkpoint says
     segment = SamplingChoice(guidance=4.0)             # a per-segment override of one setting
@@ -24,7 +25,7 @@ SAMPLER_LABELS = {
 }
 MAX_STEPS = 1000  # the diffusion schedule's timesteps: more steps than that do not exist
 MAX_GUIDANCE = 20.0  # far past any useful weight (the paper uses 2.5); beyond it motion explodes
-FIELDS = ("steps", "guidance", "sampler")
+FIELDS = ("steps", "guidance", "sampler", "prompt_snap")
 # Named here, torch-free, so `amd generate` lists them without importing torch: what guidance
 # drops for its unconditional branch (amd_core.diffusion.guidance), and AMD itself or one of
 # the paper's compound baselines (amd_core.generation.baselines).
@@ -59,6 +60,14 @@ def stored_for(asked, stored) -> dict:
     return dict(stored)
 
 
+def check_prompt_snap(strength) -> float:
+    if isinstance(strength, bool) or not isinstance(strength, (int, float)) or not 0.0 <= strength <= 1.0:
+        raise InvalidInputError(
+            f"the prompt snap must be a share in 0..1 (0 = the prompt as written, 1 = its nearest training "
+            f"captions), got {strength!r}")
+    return float(strength)
+
+
 def check_sampler(sampler) -> str:
     if sampler not in SAMPLER_LABELS:
         raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLER_LABELS)}")
@@ -67,11 +76,12 @@ def check_sampler(sampler) -> str:
 
 @dataclass(frozen=True)
 class SamplingChoice:
-    """Steps, guidance weight and sampler; None inherits (see the module docstring)."""
+    """Steps, guidance weight, sampler and prompt snap; None inherits (see the module docstring)."""
 
     steps: int | None = None
     guidance: float | None = None
     sampler: str | None = None
+    prompt_snap: float | None = None  # amd_core.text.prompt_snap: 0 = the prompt as written
 
     def __post_init__(self) -> None:
         if self.steps is not None:
@@ -80,6 +90,8 @@ class SamplingChoice:
             object.__setattr__(self, "guidance", check_guidance(self.guidance))
         if self.sampler is not None:
             check_sampler(self.sampler)
+        if self.prompt_snap is not None:
+            object.__setattr__(self, "prompt_snap", check_prompt_snap(self.prompt_snap))
 
     @property
     def empty(self) -> bool:
@@ -106,4 +118,6 @@ class SamplingChoice:
             parts.append(f"guidance {self.guidance:g}")
         if self.sampler is not None:
             parts.append(SAMPLER_LABELS[self.sampler].split(" (")[0])
+        if self.prompt_snap is not None:
+            parts.append(f"snap {self.prompt_snap:.0%}")
         return " · ".join(parts)

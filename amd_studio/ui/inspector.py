@@ -297,16 +297,23 @@ class Inspector(QWidget):
                     warn = True
                 shown = ", ".join(f"'{caption}' {similarity:.2f}" for caption, similarity in familiarity.nearest)
                 lines.append(f"Nearest training captions: {shown}")
-            snapped = check.snapped
-            if snapped is not None and snapped.toward:
-                shown = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in snapped.toward[:3])
-                lines.append(f"Performed toward ({snapped.strength:.0%} snap): {shown}")
+            snap = self._prompt_snap(segment, check.model_snap)
+            if check.snapped is not None and check.snapped.toward and snap > 0:
+                shown = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in check.snapped.toward[:3])
+                lines.append(f"Performed toward ({snap:.0%} snap): {shown}")
             if check.truncated:
                 lines.append(f"⚠ The text encoder reads only the first {check.max_tokens} tokens of this prompt: "
                              "the rest is ignored")
                 warn = True
         self.familiarity.setText("\n".join(lines))
         self.familiarity.setStyleSheet("color: #e67e22" if warn else "color: #9aa0a6")
+
+    def _prompt_snap(self, segment, model_snap: float) -> float:
+        """The snap the segment samples with: its own, else the project's, else the model's."""
+        for choice in (segment.sampling, self.editor.timeline.settings.sampling):
+            if choice.prompt_snap is not None:
+                return choice.prompt_snap
+        return model_snap
 
     def on_prompt_checked(self, prompt: str, _check) -> None:
         _, segment = self._segment()

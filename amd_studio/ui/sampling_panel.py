@@ -1,4 +1,4 @@
-"""The inspector's sampling panel: steps, guidance weight and sampler for the project and the segment.
+"""The inspector's sampling panel: steps, guidance weight, sampler and prompt snap for the project and the segment.
 
 Each box shows what generation will use. Its lowest entry is "inherited": the model's own
 setting for the project (the loaded checkpoint's stored diffusion settings), the project's
@@ -25,10 +25,11 @@ from amd_core.generation.sampling_choice import (MAX_GUIDANCE, MAX_STEPS, SAMPLE
 from amd_studio.ui.undo import TimelineEditor
 
 INHERITED_GUIDANCE = -0.5  # the guidance box's "inherited" entry sits below every real weight
+INHERITED_SNAP = -1  # the snap box's "inherited" entry sits below 0 %
 
 
 class SamplingFields(QWidget):
-    """Steps, guidance and sampler boxes editing one SamplingChoice (None: inherited)."""
+    """Steps, guidance, sampler and snap boxes editing one SamplingChoice (None: inherited)."""
 
     def __init__(self, name: str, parent: QWidget | None = None):
         super().__init__(parent)
@@ -50,11 +51,20 @@ class SamplingFields(QWidget):
         self.sampler.addItem("", None)
         for key, label in SAMPLER_LABELS.items():
             self.sampler.addItem(label, key)
+        self.snap = QSpinBox()
+        self.snap.setObjectName(f"{name}Snap")
+        self.snap.setRange(INHERITED_SNAP, 100)
+        self.snap.setSingleStep(25)
+        self.snap.setSuffix(" %")
+        self.snap.setKeyboardTracking(False)
+        self.snap.setToolTip("Pull the prompt toward the training captions nearest to it (on the same side): "
+                             "try it when a prompt in words of its own is not performed; 0 % = as written")
         form = QFormLayout(self)
         form.setContentsMargins(0, 0, 0, 0)
         form.addRow("Steps", self.steps)
         form.addRow("Guidance", self.guidance)
         form.addRow("Sampler", self.sampler)
+        form.addRow("Snap to captions", self.snap)
 
     def show_choice(self, choice: SamplingChoice, inherited: dict, source: str) -> None:
         """Show `choice`, its unset fields as `source`'s `inherited` values."""
@@ -73,17 +83,22 @@ class SamplingFields(QWidget):
         sampler = inherited.get("sampler")
         self.sampler.setItemText(0, named(SAMPLER_LABELS[sampler].split(" (")[0] if sampler else None))
         self.sampler.setCurrentIndex(self.sampler.findData(choice.sampler) if choice.sampler else 0)
+        snap = inherited.get("prompt_snap")
+        self.snap.setSpecialValueText(named(None if snap is None else f"{snap:.0%}"))
+        self.snap.setValue(INHERITED_SNAP if choice.prompt_snap is None else round(100 * choice.prompt_snap))
 
     def choice(self) -> SamplingChoice:
         steps = self.steps.value() or None
         guidance = self.guidance.value()
+        snap = self.snap.value()
         return SamplingChoice(steps=steps, guidance=None if guidance < 0 else guidance,
-                              sampler=self.sampler.currentData())
+                              sampler=self.sampler.currentData(), prompt_snap=None if snap < 0 else snap / 100)
 
     def connect_changes(self, slot) -> None:
         self.steps.valueChanged.connect(slot)
         self.guidance.valueChanged.connect(slot)
         self.sampler.currentIndexChanged.connect(slot)
+        self.snap.valueChanged.connect(slot)
 
 
 class SamplingPanel(QWidget):
@@ -93,7 +108,7 @@ class SamplingPanel(QWidget):
         super().__init__(parent)
         self.editor = editor
         self.index: int | None = None
-        self.model_defaults: dict = {}  # the loaded model's steps, guidance and sampler
+        self.model_defaults: dict = {}  # the loaded model's steps, guidance, sampler and snap
         self._updating = False
         self.project = SamplingFields("project")
         self.segment = SamplingFields("segment")

@@ -254,7 +254,8 @@ class PromptCheck:
     familiarity: Any  # amd_core.text.familiarity.Familiarity | None
     truncated: bool
     max_tokens: int
-    snapped: Any = None  # amd_core.text.prompt_snap.SnappedPrompt | None: the captions it is pulled toward
+    snapped: Any = None  # amd_core.text.prompt_snap.SnappedPrompt | None: the captions it would be pulled toward
+    model_snap: float = 0.0  # the loaded model's own prompt snap, what a project that sets none uses
 
 
 def check_prompt_with(generator, prompt: str) -> PromptCheck:
@@ -265,8 +266,10 @@ def check_prompt_with(generator, prompt: str) -> PromptCheck:
     with warnings.catch_warnings():  # said in the inspector, not only on the terminal
         warnings.simplefilter("ignore")
         truncated = bool(encoder.encode([prompt]).truncated[0])
-    snapped = generator.snapped(prompt)
-    return PromptCheck(prompt, familiarity, truncated, int(getattr(encoder, "max_tokens", 0)), snapped)
+    # The captions do not depend on the strength, so they are ready for a segment that snaps.
+    snapped = generator.snapped(prompt, generator.prompt_snap or 1.0)
+    return PromptCheck(prompt, familiarity, truncated, int(getattr(encoder, "max_tokens", 0)), snapped,
+                       generator.prompt_snap)
 
 
 class PredictionWorker(QObject):

@@ -79,6 +79,11 @@ def test_the_generator_conditions_on_the_snapped_prompt_and_reports_the_captions
     conditioned = snapping.embed([prompt])[0].float().cpu().numpy()
     assert np.allclose(conditioned / np.linalg.norm(conditioned), raw[1] / np.linalg.norm(raw[1]), atol=1e-3)
     assert snapping.snapped(prompt).toward[0][0] == "a person waves the right hand"
+    # a segment's own snap wins over the generator's, so one block can be snapped alone
+    as_written = snapping.condition(prompt, 20, None, snap=0.0).text[0].float().cpu().numpy()
+    np.testing.assert_allclose(as_written, snapping._encode([prompt])[0].float().cpu().numpy(), atol=1e-6)
+    snapped_alone = plain.condition(prompt, 20, None, snap=1.0).text[0].float().cpu().numpy()
+    np.testing.assert_allclose(snapped_alone, conditioned, atol=1e-5)
     # the familiarity check still measures the prompt as written
     assert snapping.familiarity(prompt).similarity < 0.999
     with pytest.raises(InvalidInputError, match="prompt_snap"):

@@ -83,3 +83,23 @@ def test_a_snapping_model_shows_the_captions_a_prompt_is_performed_toward(make_s
     text = familiarity_text(window, qtbot, 0)
     performed = [line for line in text.split("\n") if line.startswith("Performed toward (100% snap):")]
     assert performed and performed[0].split(": ", 1)[1].startswith("'a person waves the right hand'")
+
+
+def test_a_segment_snapped_in_the_sampling_panel_shows_its_captions_and_samples_snapped(make_studio, qtbot,
+                                                                                      with_captions):
+    from amd_core.generation.sampling_choice import SamplingChoice
+    from amd_studio.ui.generation_plan import plan_generation
+
+    window = make_studio(timeline_of("someone flutters the right palm", "a person walks forward"))
+    assert not any(line.startswith("Performed toward") for line in familiarity_text(window, qtbot, 0).split("\n"))
+    panel = window.sampling.panel
+    assert panel.segment.snap.text() == "project's (0%)"  # the model's own: off
+    panel.segment.snap.setValue(50)
+    timeline = window.editor.timeline
+    assert timeline[0].sampling == SamplingChoice(prompt_snap=0.5)
+    assert window.timeline_view.block_badges == {timeline[0].id: "snap 50%"}
+    assert "Performed toward (50% snap): 'a person waves the right hand'" in window.inspector.familiarity.text()
+    assert plan_generation(timeline, [0, 1]).steps[0].request.sampling.prompt_snap == 0.5
+    window.undo_stack.undo()
+    assert timeline[0].sampling.empty
+    assert "Performed toward" not in window.inspector.familiarity.text()
