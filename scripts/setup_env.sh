@@ -23,6 +23,20 @@ ensure_system_packages() {
   fi
 }
 
+# The virtual environment takes about 7.5 GB (torch's build with its CUDA libraries, Qt):
+# say so before pip fails half-way with "No space left on device".
+VENV_FREE_MB=9000
+
+ensure_disk_space() {
+  local free_mb
+  free_mb=$(df -Pm . | awk 'NR == 2 {print $4}')
+  if [ -n "$free_mb" ] && [ "$free_mb" -lt "$VENV_FREE_MB" ]; then
+    echo "error: the virtual environment needs about ${VENV_FREE_MB} MB free here ($(pwd)); only ${free_mb} MB are." >&2
+    echo "Free some space (old clones and their .venv folders, pip caches) and run this again." >&2
+    return 1
+  fi
+}
+
 ensure_venv() {
   # A set-up stopped half-way can leave a .venv without pip: make it again.
   if [ ! -x .venv/bin/python ] || ! .venv/bin/python -m pip --version >/dev/null 2>&1; then
@@ -32,6 +46,7 @@ ensure_venv() {
   # torch and torchvision are pinned in pyproject.toml to the builds this machine carries.
   if ! .venv/bin/python -c "import amd_core, torch, PySide6, moderngl, pytestqt" 2>/dev/null \
      || [ pyproject.toml -nt .venv/.installed ]; then
+    ensure_disk_space
     .venv/bin/python -m pip install -q --upgrade pip
     .venv/bin/python -m pip install -q -e '.[test]'
     touch .venv/.installed
