@@ -172,7 +172,12 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
                                     predicted_frames=r.duration.frames if r.duration is not None else None,
                                     status=Status(SegmentState.DONE), takes=(take,),
                                     active_take=0, follow_music=music is not None, mark=mark))
-        settings = Settings(model=args.model, model_hash=checkpoint.content_hash,
+        from amd_core.generation.sampling_choice import SamplingChoice
+
+        # The sampling asked for on the command line, so the studio regenerates these segments the same way.
+        sampling = SamplingChoice(steps=getattr(args, "steps", None), guidance=getattr(args, "guidance", None),
+                                  sampler=getattr(args, "sampler", None), prompt_snap=getattr(args, "snap", None))
+        settings = Settings(model=args.model, model_hash=checkpoint.content_hash, sampling=sampling,
                             audio=str(Path(music).resolve()) if music is not None else None,
                             # the excerpt from --start sits at frame 0: the song starts that much earlier
                             audio_offset=-float(args.start) if music is not None else 0.0,

@@ -250,5 +250,8 @@ def test_amd_generate_writes_readable_files(checkpoint, tmp_path: Path):
     assert [s.prompt for s in timeline.segments] == ["a person walks forward", "a person waves"]
     assert timeline.settings.foot_lock
     np.testing.assert_array_equal(np.concatenate([s.take.features for s in timeline.segments]), features)
+    from amd_core.generation.sampling_choice import SamplingChoice
+
+    assert timeline.settings.sampling == SamplingChoice(steps=2)  # regenerated in the studio as generated
 
     assert main(base[:-2] + ["--out", str(tmp_path / "take.txt")]) == 2

@@ -105,6 +105,12 @@ def test_amd_generate_snaps_a_paraphrased_left_wave_to_the_default_models_left_w
     line = next(l for l in capsys.readouterr().out.splitlines() if "is performed toward:" in l)
     toward = re.findall(r"'([^']+)' \d+%", line.split("is performed toward: ", 1)[1])
     assert toward and all("left" in c and "wave" in c and "right" not in c for c in toward)
+    from amd_core.project import load_project
+
+    project = tmp_path / "wave.amdproj"
+    assert main(["generate", prompt, "--snap", "1", "--frames", "40", "--steps", "2", "--out", str(project),
+                 "--no-progress"]) == 0
+    assert load_project(project).settings.sampling.prompt_snap == 1.0  # the studio regenerates it snapped
     assert main(["generate", prompt, "--snap", "1.5", "--frames", "40", "--steps", "2", "--out", str(out),
                  "--no-progress"]) != 0
     assert "prompt_snap must lie in 0..1" in capsys.readouterr().err
