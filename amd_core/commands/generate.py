@@ -291,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
     for prompt in dict.fromkeys(r.prompt for r in requests if r.prompt):
         familiarity = generator.familiarity(prompt)
         if familiarity is not None and familiarity.warning():
-            print(f"warning: {familiarity.warning()}")
+            print(f"warning: {familiarity.warning()} (--snap 1 performs its nearest captions instead)")
         snapped = generator.snapped(prompt)
         if snapped is not None:
             toward = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in snapped.toward[:3])

@@ -293,7 +293,8 @@ class Inspector(QWidget):
             familiarity = check.familiarity
             if familiarity is not None and familiarity.nearest:
                 if familiarity.warning():
-                    lines.append(f"⚠ {familiarity.warning()}")
+                    lines.append(f"⚠ {familiarity.warning()}; Snap to captions (Sampling) performs its "
+                                 "nearest captions instead")
                     warn = True
                 shown = ", ".join(f"'{caption}' {similarity:.2f}" for caption, similarity in familiarity.nearest)
                 lines.append(f"Nearest training captions: {shown}")

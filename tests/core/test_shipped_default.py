@@ -30,6 +30,7 @@ def test_a_prompt_far_from_the_training_captions_is_flagged(tmp_path, capsys):
     assert main(["generate", "plays the violin", "--frames", "40", "--steps", "2", "--out", str(out), "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "far from anything the model was trained on" in printed and "nearest" in printed
+    assert "--snap 1 performs its nearest captions instead" in printed
     assert main(["generate", "somebody strolls forward", "--frames", "40", "--steps", "2", "--out", str(out),
                  "--no-progress"]) == 0
     assert "far from anything" not in capsys.readouterr().out

@@ -50,6 +50,7 @@ def test_a_prompt_near_the_training_captions_shows_them(make_studio, qtbot, with
     assert "⚠" not in text
     far = familiarity_text(window, qtbot, 1)
     assert far.startswith("⚠") and "far from anything the model was trained on" in far
+    assert "Snap to captions (Sampling) performs its nearest captions instead" in far  # what to do about it
     # worked out on the worker thread, never on the GUI thread
     assert with_captions and not any(with_captions)
 
