@@ -132,6 +132,13 @@ class Inspector(QWidget):
         self.locked.setToolTip("A locked segment is never regenerated; the next segment continues from it")
         self.status = QLabel()
         self.status.setWordWrap(True)
+        # what the kinematic probe reads the active take as, so a block that did not do its prompt shows
+        self.reading = QLabel()
+        self.reading.setObjectName("takeReading")
+        self.reading.setWordWrap(True)
+        self.reading.setToolTip("The benchmark's kinematic probe on this take: the action it reads and the "
+                                "measurement that decided it")
+        self._readings: dict[str, str] = {}  # take id -> reading, worked out once per take
         # the prompt against the training captions and the text encoder's length, when known
         self.familiarity = QLabel()
         self.familiarity.setObjectName("promptFamiliarity")
@@ -155,6 +162,7 @@ class Inspector(QWidget):
         form.addRow("Seed", self.seed)
         form.addRow("", self.locked)
         form.addRow("Status", self.status)
+        form.addRow("Reads as", self.reading)
         layout = QVBoxLayout(self)
         layout.addWidget(self.title)
         layout.addWidget(self.prompt)
@@ -238,6 +246,7 @@ class Inspector(QWidget):
                 self.prompt.setPlainText("")
                 self.takes.clear()
                 self.status.setText("")
+                self.reading.setText("")
                 self.predicted.setText("")
                 self.chart.set_distribution((), None)
                 self.source.setText("")
@@ -271,6 +280,7 @@ class Inspector(QWidget):
             self.seed.setValue(segment.seed)
             self.locked.setChecked(segment.locked)
             self.status.setText(segment.status.label())
+            self.reading.setText(self._reading(segment))
             self.takes.clear()
             for number, take in enumerate(segment.takes):
                 item = QListWidgetItem(
@@ -308,6 +318,19 @@ class Inspector(QWidget):
                 warn = True
         self.familiarity.setText("\n".join(lines))
         self.familiarity.setStyleSheet("color: #e67e22" if warn else "color: #9aa0a6")
+
+    def _reading(self, segment: Segment) -> str:
+        take = segment.take
+        if take is None:
+            return "not generated yet"
+        if take.id not in self._readings:
+            from amd_core.evaluation.reading import read_take
+
+            try:
+                self._readings[take.id] = read_take(take.features)
+            except AmdError as error:  # a take too short or broken to read says so, never a traceback
+                self._readings[take.id] = f"cannot be read ({error})"
+        return self._readings[take.id]
 
     def _prompt_snap(self, segment, model_snap: float) -> float:
         """The snap the segment samples with: its own, else the project's, else the model's."""

@@ -7,6 +7,7 @@ mirror images, which perform the other side's action.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -139,3 +140,17 @@ def test_standing_still_is_no_action_and_bad_input_is_refused(motions):
         probe(np.zeros((10, 21, 3)))
     with pytest.raises(InvalidInputError, match="NaN"):
         probe(np.full((10, 22, 3), np.nan))
+
+
+def test_a_take_reads_in_words_with_the_measurement_that_decided_it(folder):
+    from amd_core.evaluation.reading import read_take
+
+    data = HumanML3DFolder(folder)
+    wave = data.features("dataset-2_wave-right-hand_elderly_002")
+    assert re.fullmatch(r"waves the right hand \(\d+ swings\)", read_take(wave))
+    walk = read_take(data.features("dataset-2_walk_normal_010"))
+    speed = float(re.fullmatch(r"walks forward \((\d\.\d) m/s\)", walk).group(1))
+    assert 0.5 < speed < 2.0
+    standing = np.tile(wave[:1], (60, 1))
+    standing[:, :4] = [0.0, 0.0, 0.0, wave[0, 3]]  # no root motion at all
+    assert read_take(standing).startswith("none of the actions it knows")

@@ -211,3 +211,23 @@ def test_each_segment_names_the_weight_it_samples_with(make_studio):
     window.editor.set_sampling(SamplingChoice(guidance=2.0))  # the project's own weight is every segment's
     panel.show_segment(1)
     assert panel.segment.guidance.text() == "project's (2)"
+
+
+def test_the_inspector_says_what_each_take_reads_as(make_studio, qtbot):
+    window = make_studio(three_segments())
+    window.selection.select(0)
+    assert window.inspector.reading.text() == "not generated yet"
+    generate(window, qtbot, window.generation.generate_all)
+    window.selection.select(0)
+    from amd_core.evaluation.reading import read_take
+
+    # the probe's words for the very take the block plays
+    assert window.inspector.reading.text() == read_take(window.editor.timeline[0].take.features)
+    # another take put in its place is read anew: the words follow the take the block plays
+    first = window.inspector.reading.text()
+    other = window.editor.timeline[0].take.features.copy()
+    other[:, :3] = [0.0, 0.0, 1.2 / 20]  # its root carried 1.2 m/s ahead, not spun
+    window.editor.timeline.add_take(0, Take(features=other, seed=9, prompt="a person walks"))
+    window.selection.select(1)
+    window.selection.select(0)
+    assert window.inspector.reading.text() == read_take(other) != first
