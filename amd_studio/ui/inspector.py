@@ -153,6 +153,7 @@ class Inspector(QWidget):
         frames_row = QHBoxLayout()
         frames_row.addWidget(self.frames)
         form = QFormLayout()
+        form.addRow("Reads as", self.reading)  # under the prompt, where the two are compared
         form.addRow("Duration", self.auto)
         form.addRow("", frames_row)
         form.addRow("", self.frames_range)
@@ -162,7 +163,6 @@ class Inspector(QWidget):
         form.addRow("Seed", self.seed)
         form.addRow("", self.locked)
         form.addRow("Status", self.status)
-        form.addRow("Reads as", self.reading)
         layout = QVBoxLayout(self)
         layout.addWidget(self.title)
         layout.addWidget(self.prompt)
