@@ -306,7 +306,11 @@ def run(args: argparse.Namespace) -> int:
                 bar.update(1)
                 bar.set_postfix(segment=item.segment_index + 1)
     stitched = stitch(results)
+    from amd_core.evaluation.reading import read_take
+
     for result in results:
+        if result.prompt:  # what the probe makes of it, to compare with what was asked
+            print(f"segment {result.segment_index + 1} '{result.prompt}' reads as: {read_take(result.features)}")
         stage = result.extra.get("stage")
         if stage is not None:
             facing = f", facing off by {stage['facing_error_degrees']:.0f} degrees" if "facing_error_degrees" in stage else ""

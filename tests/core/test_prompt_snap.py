@@ -102,7 +102,9 @@ def test_amd_generate_snaps_a_paraphrased_left_wave_to_the_default_models_left_w
     out = tmp_path / "wave.npy"
     assert main(["generate", prompt, "--snap", "1", "--frames", "40", "--steps", "2", "--out", str(out),
                  "--no-progress"]) == 0
-    line = next(l for l in capsys.readouterr().out.splitlines() if "is performed toward:" in l)
+    printed = capsys.readouterr().out.splitlines()
+    assert any(l.startswith(f"segment 1 '{prompt}' reads as: ") for l in printed)  # the probe's words for it
+    line = next(l for l in printed if "is performed toward:" in l)
     toward = re.findall(r"'([^']+)' \d+%", line.split("is performed toward: ", 1)[1])
     assert toward and all("left" in c and "wave" in c and "right" not in c for c in toward)
     from amd_core.project import load_project
