@@ -294,8 +294,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"warning: {familiarity.warning()} (--snap 1 performs its nearest captions instead)")
         snapped = generator.snapped(prompt)
         if snapped is not None:
-            toward = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in snapped.toward[:3])
-            print(f"'{prompt}' is performed toward: {toward}")
+            print(f"'{prompt}' is performed toward: {snapped.describe()}")
     results = []
     bar = tqdm(total=len(requests) * generator.steps, desc="amd generate", unit="step", disable=args.no_progress)
     with bar:

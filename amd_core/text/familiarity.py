@@ -16,8 +16,10 @@ crawl", "plays the violin", "a person lies down and sleeps") 0.32-0.51.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,13 @@ from amd_core.errors import CheckpointError, InvalidInputError
 
 CAPTIONS_FILE = "captions.safetensors"
 FAMILIAR_SIMILARITY = 0.55
+_WORDS = re.compile(r"[a-z]+")
+
+
+def sides_named(text: str) -> tuple[bool, bool]:
+    """Whether the text names the left side and the right side (whole words, any case)."""
+    words = set(_WORDS.findall(text.lower()))
+    return "left" in words, "right" in words
 
 
 @dataclass(frozen=True)
@@ -66,6 +75,16 @@ class CaptionIndex:
                 f"a caption index needs one embedding row per caption; got {len(self.captions)} captions "
                 f"and embeddings of shape {self.embeddings.shape}")
 
+    @cached_property
+    def vectors(self) -> np.ndarray:
+        """The embeddings as float32 (N, D), converted once for every lookup."""
+        return self.embeddings.astype(np.float32)
+
+    @cached_property
+    def sides(self) -> tuple[tuple[bool, bool], ...]:
+        """`sides_named` of each caption, worked out once."""
+        return tuple(sides_named(caption) for caption in self.captions)
+
     @classmethod
     def build(cls, captions: Sequence[str], embeddings) -> "CaptionIndex":
         vectors = np.asarray(embeddings, dtype=np.float32)
@@ -79,7 +98,7 @@ class CaptionIndex:
                 f"the prompt's embedding has {vector.shape[0]} numbers, the index {self.embeddings.shape[1]}: "
                 "embed it with the checkpoint's own text encoder")
         vector = vector / max(float(np.linalg.norm(vector)), 1e-12)
-        similarity = self.embeddings.astype(np.float32) @ vector
+        similarity = self.vectors @ vector
         order = np.argsort(-similarity)[:count]
         return Familiarity(prompt, tuple((self.captions[i], float(similarity[i])) for i in order))
 

@@ -22,25 +22,18 @@ prompt that is not performed as written.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from amd_core.errors import InvalidInputError
-from amd_core.text.familiarity import CaptionIndex
+from amd_core.text.familiarity import CaptionIndex, sides_named
 
 SNAP_NEIGHBOURS = 10
 # Cosine similarities of near captions differ by hundredths: a small temperature weights
 # the nearest few, not all ten alike.
 SNAP_TEMPERATURE = 0.02
-_WORDS = re.compile(r"[a-z]+")
-
-
-def sides_named(text: str) -> tuple[bool, bool]:
-    """Whether the text names the left side and the right side (whole words, any case)."""
-    words = set(_WORDS.findall(text.lower()))
-    return "left" in words, "right" in words
+__all__ = ["SNAP_NEIGHBOURS", "SNAP_TEMPERATURE", "SnappedPrompt", "sides_named", "snap_prompt"]
 
 
 @dataclass(frozen=True)
@@ -49,7 +42,10 @@ class SnappedPrompt:
 
     embedding: np.ndarray  # (D,) float32, the length of the prompt's own embedding
     toward: tuple[tuple[str, float], ...]  # (caption, weight), weights summing to 1, largest first
-    strength: float
+
+    def describe(self, count: int = 3) -> str:
+        """"'a person waves the left hand' 62%, ...": the heaviest `count` captions, for a person."""
+        return ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in self.toward[:count])
 
 
 def snap_prompt(embedding, prompt: str, index: CaptionIndex, strength: float,
@@ -60,7 +56,7 @@ def snap_prompt(embedding, prompt: str, index: CaptionIndex, strength: float,
     if neighbours < 1 or temperature <= 0:
         raise InvalidInputError(f"snapping needs at least one neighbour and a temperature > 0, got {neighbours}, {temperature}")
     vector = np.asarray(embedding, dtype=np.float32).reshape(-1)
-    captions = index.embeddings.astype(np.float32)
+    captions = index.vectors
     if vector.shape[0] != captions.shape[1]:
         raise InvalidInputError(
             f"the prompt's embedding has {vector.shape[0]} numbers, the caption index {captions.shape[1]}: "
@@ -68,7 +64,8 @@ def snap_prompt(embedding, prompt: str, index: CaptionIndex, strength: float,
     length = float(np.linalg.norm(vector))
     unit = vector / max(length, 1e-12)
     similarity = captions @ unit
-    same_sides = np.array([sides_named(caption) == sides_named(prompt) for caption in index.captions])
+    wanted = sides_named(prompt)
+    same_sides = np.array([sides == wanted for sides in index.sides])
     if same_sides.any():
         similarity = np.where(same_sides, similarity, -np.inf)
     order = np.argsort(-similarity)[:min(neighbours, int(np.isfinite(similarity).sum()))]
@@ -80,4 +77,4 @@ def snap_prompt(embedding, prompt: str, index: CaptionIndex, strength: float,
     mixed = (1.0 - strength) * unit + strength * mean
     mixed = mixed / max(float(np.linalg.norm(mixed)), 1e-12) * length
     toward = tuple((index.captions[i], float(w)) for i, w in zip(order, weights))
-    return SnappedPrompt(mixed.astype(np.float32), toward, float(strength))
+    return SnappedPrompt(mixed.astype(np.float32), toward)

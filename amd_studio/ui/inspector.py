@@ -310,8 +310,7 @@ class Inspector(QWidget):
                 lines.append(f"Nearest training captions: {shown}")
             snap = self._prompt_snap(segment, check.model_snap)
             if check.snapped is not None and check.snapped.toward and snap > 0:
-                shown = ", ".join(f"'{caption}' {weight:.0%}" for caption, weight in check.snapped.toward[:3])
-                lines.append(f"Performed toward ({snap:.0%} snap): {shown}")
+                lines.append(f"Performed toward ({snap:.0%} snap): {check.snapped.describe()}")
             if check.truncated:
                 lines.append(f"⚠ The text encoder reads only the first {check.max_tokens} tokens of this prompt: "
                              "the rest is ignored")
@@ -334,10 +333,8 @@ class Inspector(QWidget):
 
     def _prompt_snap(self, segment, model_snap: float) -> float:
         """The snap the segment samples with: its own, else the project's, else the model's."""
-        for choice in (segment.sampling, self.editor.timeline.settings.sampling):
-            if choice.prompt_snap is not None:
-                return choice.prompt_snap
-        return model_snap
+        chosen = segment.sampling.over(self.editor.timeline.settings.sampling).prompt_snap
+        return model_snap if chosen is None else chosen
 
     def on_prompt_checked(self, prompt: str, _check) -> None:
         _, segment = self._segment()
