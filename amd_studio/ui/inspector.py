@@ -20,6 +20,7 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
+from amd_core.evaluation.reading import read_take
 from amd_core.timeline import FPS, MAX_FRAMES, MIN_FRAMES, Segment
 from amd_studio.ui.selection import Selection
 from amd_studio.ui.undo import TimelineEditor
@@ -323,8 +324,6 @@ class Inspector(QWidget):
         if take is None:
             return "not generated yet"
         if take.id not in self._readings:
-            from amd_core.evaluation.reading import read_take
-
             try:
                 self._readings[take.id] = read_take(take.features)
             except AmdError as error:  # a take too short or broken to read says so, never a traceback
