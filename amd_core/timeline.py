@@ -576,14 +576,7 @@ class Timeline:
         if path == self._settings.audio:
             return
         self._settings = dataclasses.replace(self._settings, audio=path)
-        following = [i for i, s in enumerate(self._segments) if s.follow_music]
-        if following:
-            segments = list(self._segments)
-            for i in following:
-                segments[i] = _invalidated(segments[i])
-            self._set_segments(mark_stale_after(segments, following[0]), following[0])
-        self.settings_changed.emit()
-        self.changed.emit()
+        self._music_moved()
 
     def set_audio_offset(self, seconds: float) -> None:
         """Place the song to start `seconds` into the timeline; segments following music go stale."""
@@ -592,6 +585,10 @@ class Timeline:
         if float(seconds) == self._settings.audio_offset:
             return
         self._settings = dataclasses.replace(self._settings, audio_offset=float(seconds))
+        self._music_moved()
+
+    def _music_moved(self) -> None:
+        """The song under the timeline changed: segments following it, and all after, go stale."""
         following = [i for i, s in enumerate(self._segments) if s.follow_music]
         if following:
             segments = list(self._segments)
