@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from amd_core.errors import InvalidInputError
+from amd_core.generation.sampling_choice import SamplingChoice
 from amd_core.skeleton_profiles.profiles import RIGS
 
 OUTPUT_SUFFIXES = (".bvh", ".glb", ".fbx", ".npy", ".amdproj")
@@ -172,8 +173,6 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
                                     predicted_frames=r.duration.frames if r.duration is not None else None,
                                     status=Status(SegmentState.DONE), takes=(take,),
                                     active_take=0, follow_music=music is not None, mark=mark))
-        from amd_core.generation.sampling_choice import SamplingChoice
-
         # The sampling asked for on the command line, so the studio regenerates these segments the same way.
         sampling = SamplingChoice(steps=getattr(args, "steps", None), guidance=getattr(args, "guidance", None),
                                   sampler=getattr(args, "sampler", None), prompt_snap=getattr(args, "snap", None))

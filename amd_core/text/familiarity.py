@@ -91,14 +91,17 @@ class CaptionIndex:
         vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-12)
         return cls(tuple(captions), vectors.astype(np.float16))
 
-    def nearest(self, embedding, prompt: str = "", count: int = 3) -> Familiarity:
+    def similarities(self, embedding) -> np.ndarray:
+        """Cosine similarity (N,) of a prompt's embedding (D,) to every caption."""
         vector = np.asarray(embedding, dtype=np.float32).reshape(-1)
         if vector.shape[0] != self.embeddings.shape[1]:
             raise InvalidInputError(
-                f"the prompt's embedding has {vector.shape[0]} numbers, the index {self.embeddings.shape[1]}: "
+                f"the prompt's embedding has {vector.shape[0]} numbers, the caption index {self.embeddings.shape[1]}: "
                 "embed it with the checkpoint's own text encoder")
-        vector = vector / max(float(np.linalg.norm(vector)), 1e-12)
-        similarity = self.vectors @ vector
+        return self.vectors @ (vector / max(float(np.linalg.norm(vector)), 1e-12))
+
+    def nearest(self, embedding, prompt: str = "", count: int = 3) -> Familiarity:
+        similarity = self.similarities(embedding)
         order = np.argsort(-similarity)[:count]
         return Familiarity(prompt, tuple((self.captions[i], float(similarity[i])) for i in order))
 

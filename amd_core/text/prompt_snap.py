@@ -55,15 +55,11 @@ def snap_prompt(embedding, prompt: str, index: CaptionIndex, strength: float,
         raise InvalidInputError(f"the prompt snap strength must lie in 0..1 (0 = the prompt as written), got {strength!r}")
     if neighbours < 1 or temperature <= 0:
         raise InvalidInputError(f"snapping needs at least one neighbour and a temperature > 0, got {neighbours}, {temperature}")
+    similarity = index.similarities(embedding)
     vector = np.asarray(embedding, dtype=np.float32).reshape(-1)
-    captions = index.vectors
-    if vector.shape[0] != captions.shape[1]:
-        raise InvalidInputError(
-            f"the prompt's embedding has {vector.shape[0]} numbers, the caption index {captions.shape[1]}: "
-            "embed it with the checkpoint's own text encoder")
     length = float(np.linalg.norm(vector))
     unit = vector / max(length, 1e-12)
-    similarity = captions @ unit
+    captions = index.vectors
     wanted = sides_named(prompt)
     same_sides = np.array([sides == wanted for sides in index.sides])
     if same_sides.any():
