@@ -2,6 +2,7 @@
 
   metrics          FID, R-precision, MultiModal distance, Diversity, MultiModality, intervals
   seams            jerk around seams, foot skating, ground penetration
+  stride           whether the legs stride with the travel (the root travel planted feet imply)
   evaluator_model  the contrastive text and motion encoders the metrics are computed in
   train_evaluator  trains and saves that evaluator on a HumanML3D-format dataset
   dataset          test clips and pairs of a HumanML3D-format folder, as raw features
