@@ -29,12 +29,11 @@ from bench_adherence import generator_options  # noqa: E402
 
 from amd_core.checkpoint import load_checkpoint  # noqa: E402
 from amd_core.evaluation.adherence import load_prompts  # noqa: E402
-from amd_core.evaluation.probe import class_of_clip  # noqa: E402
+from amd_core.evaluation.probe import TRAVEL_CLASSES, class_of_clip  # noqa: E402
 from amd_core.evaluation.stride import StrideConsistency, stride_consistency  # noqa: E402
 from amd_core.generation.generator import Generator  # noqa: E402
 from amd_core.generation.requests import SegmentRequest, SegmentResult  # noqa: E402
 
-TRAVEL = ("walk", "run", "walk_backward", "walk_left", "walk_right", "turn_left", "turn_right")
 DEFAULT_PROMPTS = Path(__file__).resolve().parent / "tuning_prompts.json"
 
 
@@ -79,7 +78,7 @@ def main() -> int:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
 
-    prompts = {label: texts[:args.per_class] for label, texts in load_prompts(args.prompts).items() if label in TRAVEL}
+    prompts = {label: texts[:args.per_class] for label, texts in load_prompts(args.prompts).items() if label in TRAVEL_CLASSES}
     checkpoint = load_checkpoint(args.model)
     generator = Generator.from_checkpoint(checkpoint, **{"plant_feet": 0.0, **generator_options(args.option)})
     real = captured(args.data, set(prompts)) if args.data else {}

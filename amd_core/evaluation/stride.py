@@ -43,8 +43,8 @@ def stride_consistency(features: np.ndarray, fps: float = 20.0) -> StrideConsist
     features = np.asarray(features, dtype=np.float64)
     if features.ndim != 2 or features.shape[1] != FEATURE_DIM or len(features) < 2:
         raise InvalidInputError(f"stride_consistency needs (frames >= 2, {FEATURE_DIM}) features, got {features.shape}")
-    joints = features_to_joints(features)
-    facing, root = root_trajectory(features)
+    joints = features_to_joints(features)  # joint 0 is the root the decoder integrated
+    facing, _ = root_trajectory(features)
     frames = len(features)
     velocity = features[:, LAYOUT.local_vel].reshape(frames, NUM_JOINTS, 3)
     unturn = np.broadcast_to(qinv(facing)[:, None], velocity.shape[:-1] + (4,))
@@ -53,7 +53,7 @@ def stride_consistency(features: np.ndarray, fps: float = 20.0) -> StrideConsist
     decoded_step = np.diff(joints[:, feet], axis=0)[..., [0, 2]]   # (F-1, 4, 2)
     offset_change = np.diff(joints[:, feet] - joints[:, :1], axis=0)[..., [0, 2]]
     implied_root = world_step[:, feet] - offset_change             # (F-1, 4, 2)
-    root_step = np.diff(root, axis=0)[:, [0, 2]]                   # (F-1, 2)
+    root_step = np.diff(joints[:, 0], axis=0)[:, [0, 2]]           # (F-1, 2)
     planted = features[:-1, LAYOUT.foot_contact] > 0.5             # (F-1, 4)
     if not planted.any():
         return StrideConsistency(float("nan"), 0.0, 0.0, 0.0, 0.0, 0)
