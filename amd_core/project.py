@@ -319,6 +319,7 @@ def _sampling(reader: _Reader, raw: dict, where: str) -> SamplingChoice:
             guidance=reader.get(raw, "guidance", (int, float, type(None)), where, default=None),
             sampler=reader.get(raw, "sampler", (str, type(None)), where, default=None),
             prompt_snap=reader.get(raw, "prompt_snap", (int, float, type(None)), where, default=None),
+            side_guidance=reader.get(raw, "side_guidance", (int, float, type(None)), where, default=None),
         )
     except InvalidInputError as error:
         raise reader.fail(f"{where}: {error}") from None

@@ -86,6 +86,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="pull each prompt toward its nearest training captions, 0..1 (0 = as written, "
                              "1 = their embeddings only; helps prompts in unusual words, costs ones near the "
                              "captions; default: the model's, 0 for the default model)")
+    parser.add_argument("--side-guidance", type=float, default=None, metavar="WEIGHT",
+                        help="steer a prompt that names left or right away from the same prompt with the sides "
+                             "swapped, 0..4 (0 = off; up to half again the sampling time for such prompts; "
+                             "default: the model's, 1 for the default model)")
     parser.add_argument("--seam", choices=SEAM_METHODS, default=None,
                         help="how a segment joins the previous one: inertialize (blend the offset away), "
                              "prefix (inpaint the previous frames) or none (the raw model); default: the model's")
@@ -175,7 +179,8 @@ def _write(path: Path, results, stitched, checkpoint, args) -> None:
                                     active_take=0, follow_music=music is not None, mark=mark))
         # The sampling asked for on the command line, so the studio regenerates these segments the same way.
         sampling = SamplingChoice(steps=getattr(args, "steps", None), guidance=getattr(args, "guidance", None),
-                                  sampler=getattr(args, "sampler", None), prompt_snap=getattr(args, "snap", None))
+                                  sampler=getattr(args, "sampler", None), prompt_snap=getattr(args, "snap", None),
+                                  side_guidance=getattr(args, "side_guidance", None))
         settings = Settings(model=args.model, model_hash=checkpoint.content_hash, sampling=sampling,
                             audio=str(Path(music).resolve()) if music is not None else None,
                             # the excerpt from --start sits at frame 0: the song starts that much earlier
@@ -283,7 +288,7 @@ def run(args: argparse.Namespace) -> int:
         checkpoint, steps=steps, guidance=args.guidance, past_guidance=args.past_guidance, sampler=args.sampler,
         guidance_mode=args.guidance_mode, eta=args.eta, seam=args.seam, smoothing=args.smoothing,
         condition_noise=args.variation, plant_feet=args.plant_feet, prompt_snap=args.snap,
-        dtype=sampling_dtype(args.precision))
+        side_guidance=args.side_guidance, dtype=sampling_dtype(args.precision))
     if analysis is not None:
         requests, dance = plan.requests(analysis(), args.seed, args.beat_guidance)
         args.frames = [str(r.frames) for r in requests]

@@ -13,6 +13,14 @@ Two unconditional branches (`mode`):
                keeps the past: w amplifies only what the prompt adds to the past, so a new
                prompt in a timeline is performed rather than the previous one continued.
 On a first segment (no past) the two coincide.
+
+Guidance away from a second condition (`away`, weight `away_weight` = gamma): for a prompt that
+names a side, the same prompt with "left" and "right" swapped, same past. Then
+    x0 = CFG + gamma (x0_cond - x0_away)
+amplifies only what the side word adds: the model bears right and raises its right hand less
+readily than the left (its text encoder moves "right" less from a sideless sentence), and
+plain guidance amplifies the sideless part of the prompt as much as its side. All branches
+run in one forward (batch 2B, or 3B with `away`).
 """
 
 from __future__ import annotations
@@ -43,21 +51,36 @@ class GuidedDenoiser:
     context: DenoiserContext
     guidance: float
     batch_size: int
+    away_weight: float = 0.0  # > 0: the context's last B rows are the condition to guide away from
 
     @classmethod
     def prepare(cls, model: AmdDenoiser, cond: DenoiserCondition, guidance: float,
-                mode: str = DEFAULT_GUIDANCE_MODE) -> "GuidedDenoiser":
+                mode: str = DEFAULT_GUIDANCE_MODE, away: DenoiserCondition | None = None,
+                away_weight: float = 0.0) -> "GuidedDenoiser":
         if mode not in GUIDANCE_MODES:
             raise InvalidInputError(f"unknown guidance mode {mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
-        if guidance == 1.0:
-            return cls(model, model.encode_context(cond), guidance, cond.batch_size)
-        uncond = cond.unconditional() if mode == "paper" else cond.without_text()
-        both = DenoiserCondition.cat([cond, uncond])
-        return cls(model, model.encode_context(both), guidance, cond.batch_size)
+        rows = [cond]
+        if guidance != 1.0:
+            rows.append(cond.unconditional() if mode == "paper" else cond.without_text())
+        if away is not None and away_weight != 0.0:
+            if (away.batch_size, away.frames) != (cond.batch_size, cond.frames):
+                raise InvalidInputError(
+                    f"the condition to guide away from has {away.batch_size} row(s) of {away.frames} frames, "
+                    f"the prompt's {cond.batch_size} of {cond.frames}: build both for the same segment")
+            rows.append(away)
+        else:
+            away_weight = 0.0
+        context = model.encode_context(rows[0] if len(rows) == 1 else DenoiserCondition.cat(rows))
+        return cls(model, context, guidance, cond.batch_size, float(away_weight))
 
     def __call__(self, x_t: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-        if self.guidance == 1.0:
+        branches = (1 if self.guidance == 1.0 else 2) + (1 if self.away_weight else 0)
+        if branches == 1:
             return self.model.denoise(x_t, t, self.context)
-        out = self.model.denoise(torch.cat([x_t, x_t]), torch.cat([t, t]), self.context)
-        x0_cond, x0_uncond = out[: self.batch_size], out[self.batch_size:]
-        return combine_guidance(x0_uncond, x0_cond, self.guidance)
+        out = self.model.denoise(torch.cat([x_t] * branches), torch.cat([t] * branches), self.context)
+        parts = out.split(self.batch_size)
+        x0_cond = parts[0]
+        x0 = x0_cond if self.guidance == 1.0 else combine_guidance(parts[1], x0_cond, self.guidance)
+        if self.away_weight:
+            x0 = x0 + self.away_weight * (x0_cond - parts[-1])
+        return x0

@@ -144,6 +144,8 @@ class _Plan:
     condition_noise: float = 0.0  # CADS: the text embedding's noise at the noisiest steps
     spread: TakeSpread | None = None  # earlier takes to keep the layout apart from
     hold: "StanceHold | None" = None  # holds the estimates' planted feet
+    away: DenoiserCondition | None = None  # guided away from (amd_core.diffusion.guidance)
+    away_weight: float = 0.0
 
 
 # Condition annealing (CADS, Sadat et al. 2024): over the noisiest steps the prompt's embedding
@@ -206,9 +208,13 @@ def sample_progressive(
     condition_noise: float = 0.0,
     spread: TakeSpread | None = None,
     hold: "StanceHold | None" = None,
+    away: DenoiserCondition | None = None,
+    away_weight: float = 0.0,
 ) -> Iterator[SampleStep]:
     """Yield a `SampleStep` after every denoising step; see the module docstring.
 
+    `away` (weight `away_weight`) is a condition the guidance steers away from, such as the
+    prompt's mirror (`amd_core.diffusion.guidance`); not on steps whose prompt is annealed.
     Bad arguments raise here, at the call, not at the first `next()`.
     """
     if sampler not in SAMPLERS:
@@ -224,6 +230,8 @@ def sample_progressive(
         raise InvalidInputError(f"unknown guidance mode {guidance_mode!r}; choose one of {', '.join(GUIDANCE_MODES)}")
     if not eta >= 0.0:
         raise InvalidInputError(f"DDIM eta must be >= 0, got {eta}")
+    if not (isinstance(away_weight, (int, float)) and math.isfinite(away_weight)):
+        raise InvalidInputError(f"the weight of the guidance away from a condition must be a finite number, got {away_weight!r}")
     if not (isinstance(condition_noise, (int, float)) and 0.0 <= condition_noise <= 4.0):
         raise InvalidInputError(f"the condition noise (CADS) must lie in 0..4, got {condition_noise!r}")
     schedule = schedule or GaussianSchedule()
@@ -240,7 +248,7 @@ def sample_progressive(
         raise InvalidInputError(f"initial noise has shape {tuple(noise.shape)}, expected {tuple(shape)}")
     plan = _Plan(model, cond, timesteps, float(guidance), guidance_mode, sampler, float(eta), dtype, schedule,
                  generator, known, known_values, correction, effective_condition_noise(condition_noise, steps),
-                 spread, hold)
+                 spread, hold, away, float(away_weight))
     return _loop(plan, noise.to(torch.float32))
 
 
@@ -252,7 +260,7 @@ def _loop(plan: _Plan, x: torch.Tensor) -> Iterator[SampleStep]:
     with torch.no_grad():
         model = _inference_model(plan.model, plan.dtype)
     with torch.inference_mode(), _autocast(device, plan.dtype):
-        guided = GuidedDenoiser.prepare(model, plan.cond, plan.guidance, plan.guidance_mode)
+        guided = GuidedDenoiser.prepare(model, plan.cond, plan.guidance, plan.guidance_mode, plan.away, plan.away_weight)
     total = len(plan.timesteps)
     for index, t in enumerate(plan.timesteps):
         t_next = plan.timesteps[index + 1] if index + 1 < total else None

@@ -33,7 +33,9 @@ from amd_core.model.denoiser import AmdDenoiser
 from amd_core.normalizer import Normalizer
 from amd_core.duration import DurationEstimate
 from amd_core.generation.seams import DEFAULT_SEAM, SEAM_FRAMES, check_seam, inertialize, prefix_split, smooth_rows
-from amd_core.generation.sampling_choice import SamplingChoice, check_guidance, guidance_weight, stored_for
+from amd_core.data.mirror import mirror_caption
+from amd_core.generation.sampling_choice import (SamplingChoice, check_guidance, check_side_guidance, guidance_weight,
+                                                 stored_for)
 from amd_core.generation.requests import (
     MAX_FRAMES,
     MIN_FRAMES,
@@ -48,7 +50,8 @@ from amd_core.text.prompt_snap import SnappedPrompt, snap_prompt
 GenerationItem = Progress | SegmentResult
 # Settings a checkpoint may carry in its config's "diffusion" entry as its sampling defaults.
 SAMPLING_SETTINGS = ("steps", "guidance", "past_guidance", "guidance_mode", "sampler", "eta", "seam", "seam_frames", "smoothing",
-                     "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace", "prompt_snap")
+                     "condition_noise", "plant_feet", "take_spread", "stance_hold", "plant_pace", "prompt_snap",
+                     "side_guidance")
 
 
 class Generator:
@@ -78,6 +81,7 @@ class Generator:
         take_spread: float = 0.0,
         stance_hold: float = 0.0,
         prompt_snap: float = 0.0,
+        side_guidance: float = 0.0,
         beat_guidance: bool = True,
         beat_strength: float | None = None,
     ):
@@ -146,6 +150,8 @@ class Generator:
         # How far a prompt is pulled toward its nearest training captions (amd_core.text.prompt_snap);
         # it needs the checkpoint's caption index and does nothing without one.
         self.prompt_snap = float(prompt_snap)
+        # How hard a prompt naming a side is guided away from its mirror (amd_core.diffusion.guidance).
+        self.side_guidance = check_side_guidance(side_guidance)
         self.beat_guidance = bool(beat_guidance)  # music segments with beats: steer onto them
         self.beat_strength = beat_strength
         self.caption_index = None  # the training captions, when the checkpoint has them
@@ -190,9 +196,9 @@ class Generator:
         return generator
 
     def sampling_defaults(self) -> dict:
-        """This generator's steps, guidance, sampler and prompt snap: what a request that chooses none gets."""
+        """This generator's steps, guidance, sampler, prompt snap and side guidance: what a request that chooses none gets."""
         return {"steps": self.steps, "guidance": self.guidance, "past_guidance": self.past_guidance,
-                "sampler": self.sampler, "prompt_snap": self.prompt_snap}
+                "sampler": self.sampler, "prompt_snap": self.prompt_snap, "side_guidance": self.side_guidance}
 
     @property
     def past_frames(self) -> int:
@@ -271,6 +277,21 @@ class Generator:
             text, frames, prev_text=prev_text, prev_motion=self._past(previous, past_rows), **extra
         )
 
+    def mirror_condition(self, prompt: str, frames: int, previous: SegmentResult | None,
+                         music: np.ndarray | None = None, past_rows: np.ndarray | None = None,
+                         sampling: SamplingChoice = SamplingChoice()) -> DenoiserCondition | None:
+        """The condition the side guidance steers away from: `prompt` with left and right swapped,
+        same past and music; None where the prompt names no side or the side guidance is off."""
+        if self._side_weight(sampling) <= 0 or not prompt:
+            return None
+        mirrored = mirror_caption(prompt)
+        if mirrored == prompt:
+            return None
+        return self.condition(mirrored, frames, previous, music, past_rows, snap=sampling.prompt_snap)
+
+    def _side_weight(self, sampling: SamplingChoice) -> float:
+        return self.side_guidance if sampling.side_guidance is None else sampling.side_guidance
+
     def _check_frames(self, frames: int) -> None:
         if frames > self.max_frames:
             raise InvalidInputError(
@@ -293,11 +314,13 @@ class Generator:
         sampling: SamplingChoice = SamplingChoice(),
         away_from: Sequence[np.ndarray] = (),
         hold_feet: bool = True,
+        mirror: DenoiserCondition | None = None,
     ) -> Iterator[Progress | np.ndarray]:
         """Progress per step, then the final features (F, 263) denormalised; `sampling` overrides
-        this generator's steps, guidance and sampler where it chooses them; `away_from` holds
-        earlier takes (denormalised features) the layout is kept apart from; `hold_feet` False
-        leaves the estimates' feet to a `correction` that holds them itself (root guidance)."""
+        this generator's steps, guidance, sampler and side guidance where it chooses them;
+        `away_from` holds earlier takes (denormalised features) the layout is kept apart from;
+        `hold_feet` False leaves the estimates' feet to a `correction` that holds them itself
+        (root guidance); `mirror` is the prompt's mirrored condition (`mirror_condition`)."""
         generator = torch.Generator(device=self.device).manual_seed(int(seed))
         spread = self._spread(away_from, cond.frames)
         steps = self.steps if sampling.steps is None else sampling.steps
@@ -310,6 +333,7 @@ class Generator:
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
             condition_noise=self.condition_noise, spread=spread,
             hold=StanceHold(self.normalizer, self.stance_hold) if hold_feet and self.stance_hold > 0 else None,
+            away=mirror, away_weight=self._side_weight(sampling) if mirror is not None else 0.0,
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -351,9 +375,10 @@ class Generator:
             stream = self._sample_with_prefix(request, frames, previous, index, correction, hold_feet)
         else:
             cond = self.condition(request.prompt, frames, previous, request.music, snap=request.sampling.prompt_snap)
+            mirror = self.mirror_condition(request.prompt, frames, previous, request.music, sampling=request.sampling)
             stream = self.sample_features(cond, request.seed, index, correction=correction,
                                           sampling=request.sampling, away_from=request.away_from,
-                                          hold_feet=hold_feet)
+                                          hold_feet=hold_feet, mirror=mirror)
         for item in stream:
             if isinstance(item, Progress):
                 # The preview shows the seam and the smoothing as the result will have them.
@@ -429,6 +454,7 @@ class Generator:
             music = np.concatenate([np.repeat(music[:1], rows, axis=0), music], axis=0)
         cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past,
                               snap=request.sampling.prompt_snap)
+        mirror = self.mirror_condition(request.prompt, frames + rows, previous, music, past, request.sampling)
         values = torch.zeros(1, frames + rows, self.model.config.feature_dim, device=self.device)
         values[0, :rows] = self._normalised(prefix)
         mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)
@@ -439,7 +465,8 @@ class Generator:
         # Earlier takes are compared behind the same prefix (its rows are held, so they add nothing).
         away = [np.concatenate([prefix, take], axis=0) for take in request.away_from]
         for item in self.sample_features(cond, request.seed, index, Inpaint(mask, values), correction,
-                                         sampling=request.sampling, away_from=away, hold_feet=hold_feet):
+                                         sampling=request.sampling, away_from=away, hold_feet=hold_feet,
+                                         mirror=mirror):
             if isinstance(item, Progress):
                 yield item.then(lambda features: features[rows:])
             else:

@@ -1,5 +1,6 @@
-"""The sampling settings a person chooses for a project or one segment: steps, guidance, sampler
-and how far the prompt is snapped toward the training captions.
+"""The sampling settings a person chooses for a project or one segment: steps, guidance, sampler,
+how far the prompt is snapped toward the training captions and how hard a prompt that names a
+side is guided away from its mirror.
 
     project = SamplingChoice(steps=20)                 # the rest: what the model's checkpoint says
     segment = SamplingChoice(guidance=4.0)             # a per-segment override of one setting
@@ -25,7 +26,8 @@ SAMPLER_LABELS = {
 }
 MAX_STEPS = 1000  # the diffusion schedule's timesteps: more steps than that do not exist
 MAX_GUIDANCE = 20.0  # far past any useful weight (the paper uses 2.5); beyond it motion explodes
-FIELDS = ("steps", "guidance", "sampler", "prompt_snap")
+MAX_SIDE_GUIDANCE = 4.0  # gamma of the guidance away from the mirror; 1 was measured best
+FIELDS = ("steps", "guidance", "sampler", "prompt_snap", "side_guidance")
 # Named here, torch-free, so `amd generate` lists them without importing torch: what guidance
 # drops for its unconditional branch (amd_core.diffusion.guidance), and AMD itself or one of
 # the paper's compound baselines (amd_core.generation.baselines).
@@ -68,6 +70,15 @@ def check_prompt_snap(strength) -> float:
     return float(strength)
 
 
+def check_side_guidance(weight) -> float:
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not math.isfinite(weight) \
+            or not 0.0 <= weight <= MAX_SIDE_GUIDANCE:
+        raise InvalidInputError(
+            f"the side guidance (how hard a prompt naming left or right is steered away from the other side) "
+            f"must be a number in 0..{MAX_SIDE_GUIDANCE:g} (0 = off), got {weight!r}")
+    return float(weight)
+
+
 def check_sampler(sampler) -> str:
     if sampler not in SAMPLER_LABELS:
         raise InvalidInputError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLER_LABELS)}")
@@ -76,12 +87,13 @@ def check_sampler(sampler) -> str:
 
 @dataclass(frozen=True)
 class SamplingChoice:
-    """Steps, guidance weight, sampler and prompt snap; None inherits (see the module docstring)."""
+    """Steps, guidance weight, sampler, prompt snap and side guidance; None inherits (see the module docstring)."""
 
     steps: int | None = None
     guidance: float | None = None
     sampler: str | None = None
     prompt_snap: float | None = None  # amd_core.text.prompt_snap: 0 = the prompt as written
+    side_guidance: float | None = None  # amd_core.diffusion.guidance: 0 = off
 
     def __post_init__(self) -> None:
         if self.steps is not None:
@@ -92,6 +104,8 @@ class SamplingChoice:
             check_sampler(self.sampler)
         if self.prompt_snap is not None:
             object.__setattr__(self, "prompt_snap", check_prompt_snap(self.prompt_snap))
+        if self.side_guidance is not None:
+            object.__setattr__(self, "side_guidance", check_side_guidance(self.side_guidance))
 
     @property
     def empty(self) -> bool:
@@ -120,4 +134,6 @@ class SamplingChoice:
             parts.append(SAMPLER_LABELS[self.sampler].split(" (")[0])
         if self.prompt_snap is not None:
             parts.append(f"snap {self.prompt_snap:.0%}")
+        if self.side_guidance is not None:
+            parts.append(f"side guidance {self.side_guidance:g}")
         return " · ".join(parts)

@@ -1,4 +1,5 @@
-"""The inspector's sampling panel: steps, guidance weight, sampler and prompt snap for the project and the segment.
+"""The inspector's sampling panel: steps, guidance weight, sampler, prompt snap and side guidance
+for the project and the segment.
 
 Each box shows what generation will use. Its lowest entry is "inherited": the model's own
 setting for the project (the loaded checkpoint's stored diffusion settings), the project's
@@ -20,16 +21,17 @@ from PySide6.QtWidgets import (
 )
 
 from amd_core.errors import AmdError
-from amd_core.generation.sampling_choice import (MAX_GUIDANCE, MAX_STEPS, SAMPLER_LABELS, SamplingChoice, guidance_weight,
-                                              stored_for)
+from amd_core.generation.sampling_choice import (MAX_GUIDANCE, MAX_SIDE_GUIDANCE, MAX_STEPS, SAMPLER_LABELS,
+                                                 SamplingChoice, guidance_weight, stored_for)
 from amd_studio.ui.undo import TimelineEditor
 
 INHERITED_GUIDANCE = -0.5  # the guidance box's "inherited" entry sits below every real weight
 INHERITED_SNAP = -1  # the snap box's "inherited" entry sits below 0 %
+INHERITED_SIDE = -0.25  # the side guidance box's "inherited" entry sits below 0 (off)
 
 
 class SamplingFields(QWidget):
-    """Steps, guidance, sampler and snap boxes editing one SamplingChoice (None: inherited)."""
+    """Steps, guidance, sampler, snap and side guidance boxes editing one SamplingChoice (None: inherited)."""
 
     def __init__(self, name: str, parent: QWidget | None = None):
         super().__init__(parent)
@@ -59,12 +61,21 @@ class SamplingFields(QWidget):
         self.snap.setKeyboardTracking(False)
         self.snap.setToolTip("Pull the prompt toward the training captions nearest to it (on the same side): "
                              "try it when a prompt in words of its own is not performed; 0 % = as written")
+        self.side = QDoubleSpinBox()
+        self.side.setObjectName(f"{name}Side")
+        self.side.setRange(INHERITED_SIDE, MAX_SIDE_GUIDANCE)
+        self.side.setSingleStep(0.25)
+        self.side.setDecimals(2)
+        self.side.setKeyboardTracking(False)
+        self.side.setToolTip("For a prompt that names left or right: how hard it is steered away from the same "
+                             "prompt with the sides swapped (0 = off); raise it when a side is mixed up")
         form = QFormLayout(self)
         form.setContentsMargins(0, 0, 0, 0)
         form.addRow("Steps", self.steps)
         form.addRow("Guidance", self.guidance)
         form.addRow("Sampler", self.sampler)
         form.addRow("Snap to captions", self.snap)
+        form.addRow("Side guidance", self.side)
 
     def show_choice(self, choice: SamplingChoice, inherited: dict, source: str) -> None:
         """Show `choice`, its unset fields as `source`'s `inherited` values."""
@@ -86,19 +97,25 @@ class SamplingFields(QWidget):
         snap = inherited.get("prompt_snap")
         self.snap.setSpecialValueText(named(None if snap is None else f"{snap:.0%}"))
         self.snap.setValue(INHERITED_SNAP if choice.prompt_snap is None else round(100 * choice.prompt_snap))
+        side = inherited.get("side_guidance")
+        self.side.setSpecialValueText(named(None if side is None else f"{side:g}"))
+        self.side.setValue(INHERITED_SIDE if choice.side_guidance is None else choice.side_guidance)
 
     def choice(self) -> SamplingChoice:
         steps = self.steps.value() or None
         guidance = self.guidance.value()
         snap = self.snap.value()
+        side = self.side.value()
         return SamplingChoice(steps=steps, guidance=None if guidance < 0 else guidance,
-                              sampler=self.sampler.currentData(), prompt_snap=None if snap < 0 else snap / 100)
+                              sampler=self.sampler.currentData(), prompt_snap=None if snap < 0 else snap / 100,
+                              side_guidance=None if side < 0 else side)
 
     def connect_changes(self, slot) -> None:
         self.steps.valueChanged.connect(slot)
         self.guidance.valueChanged.connect(slot)
         self.sampler.currentIndexChanged.connect(slot)
         self.snap.valueChanged.connect(slot)
+        self.side.valueChanged.connect(slot)
 
 
 class SamplingPanel(QWidget):
@@ -108,7 +125,7 @@ class SamplingPanel(QWidget):
         super().__init__(parent)
         self.editor = editor
         self.index: int | None = None
-        self.model_defaults: dict = {}  # the loaded model's steps, guidance, sampler and snap
+        self.model_defaults: dict = {}  # the loaded model's steps, guidance, sampler, snap and side guidance
         self._updating = False
         self.project = SamplingFields("project")
         self.segment = SamplingFields("segment")

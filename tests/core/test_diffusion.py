@@ -182,6 +182,32 @@ def test_guided_denoiser_combines_separate_conditional_and_unconditional_passes(
         torch.testing.assert_close(GuidedDenoiser.prepare(model, cond, 1.0)(x_t, t), model(x_t, t, cond))
 
 
+def test_guidance_away_from_a_second_condition_adds_what_the_prompt_has_over_it(model, cond):
+    """x0 = CFG + gamma (x0_cond - x0_away), all three branches in one forward."""
+    away = DenoiserCondition.create(torch.randn(2, TEXT_DIM, generator=_gen(5)), 24,
+                                    prev_text=cond.prev_text, prev_motion=cond.prev_motion)
+    x_t = torch.randn(2, 24, 263, generator=_gen(3))
+    t = torch.tensor([700, 40])
+    with torch.no_grad():
+        guided = GuidedDenoiser.prepare(model, cond, 2.5, "keep_past", away=away, away_weight=1.5)
+        assert guided.context.batch_size == 6  # prompt, prompt without its text, the other condition
+        plain = -1.5 * model(x_t, t, cond.without_text()) + 2.5 * model(x_t, t, cond)
+        expected = plain + 1.5 * (model(x_t, t, cond) - model(x_t, t, away))
+        torch.testing.assert_close(guided(x_t, t), expected, atol=2e-5, rtol=1e-4)
+        alone = GuidedDenoiser.prepare(model, cond, 1.0, away=away, away_weight=1.5)(x_t, t)
+        torch.testing.assert_close(alone, 2.5 * model(x_t, t, cond) - 1.5 * model(x_t, t, away), atol=2e-5, rtol=1e-4)
+        # Weight 0 is plain guidance, with no third branch to pay for.
+        off = GuidedDenoiser.prepare(model, cond, 2.5, "keep_past", away=away, away_weight=0.0)
+        assert off.away_weight == 0.0 and off.context.batch_size == 4
+        torch.testing.assert_close(off(x_t, t), plain, atol=2e-5, rtol=1e-4)
+
+
+def test_a_condition_to_guide_away_from_must_fit_the_segment(model, cond):
+    shorter = DenoiserCondition.create(torch.randn(2, TEXT_DIM, generator=_gen(5)), 20)
+    with pytest.raises(InvalidInputError, match="build both for the same segment"):
+        GuidedDenoiser.prepare(model, cond, 2.5, away=shorter, away_weight=1.0)
+
+
 # --- sampling ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("sampler", ["amd", "ddim"])

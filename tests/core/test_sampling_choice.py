@@ -39,12 +39,14 @@ def test_a_segment_override_wins_over_the_project_and_says_what_it_chose():
     assert SamplingChoice(10, 2.5, "ddim").describe() == "10 steps · guidance 2.5 · DDIM"
     assert SamplingChoice(prompt_snap=0.5).over(project) == SamplingChoice(20, None, "amd", 0.5)
     assert SamplingChoice(prompt_snap=0.5).describe() == "snap 50%"
+    assert SamplingChoice(side_guidance=0).describe() == "side guidance 0"  # chosen off is a choice
 
 
 @pytest.mark.parametrize("bad, message", [
     ({"steps": 0}, "1..1000"), ({"steps": 2.5}, "whole number"), ({"guidance": float("nan")}, "0..20"),
     ({"guidance": -1}, "0..20"), ({"sampler": "euler"}, "choose one of ddim, amd"),
     ({"prompt_snap": 1.5}, "share in 0..1"), ({"prompt_snap": True}, "share in 0..1"),
+    ({"side_guidance": -0.5}, "0..4"), ({"side_guidance": float("inf")}, "0..4"),
 ])
 def test_bad_settings_are_refused_with_what_is_allowed(bad, message):
     with pytest.raises(InvalidInputError, match=message):
@@ -68,15 +70,16 @@ def test_changing_the_project_sampling_stales_only_the_segments_that_inherit_it(
 def test_sampling_choices_survive_a_save_and_old_files_open_with_the_models_own(tmp_path: Path):
     timeline = done_timeline(2)
     timeline.set_sampling(SamplingChoice(steps=25, sampler="amd"))
-    timeline.set_segment_sampling(1, SamplingChoice(guidance=3.5, prompt_snap=0.75))
+    timeline.set_segment_sampling(1, SamplingChoice(guidance=3.5, prompt_snap=0.75, side_guidance=0.0))
     path = save_project(tmp_path / "s.amdproj", timeline)
     document = json.loads(path.read_text())
     assert document["version"] == 3
     assert document["settings"]["sampling"] == {"steps": 25, "sampler": "amd"}
-    assert document["segments"][1]["sampling"] == {"guidance": 3.5, "prompt_snap": 0.75}
+    assert document["segments"][1]["sampling"] == {"guidance": 3.5, "prompt_snap": 0.75, "side_guidance": 0.0}
     reopened = load_project(path)
     assert reopened.settings.sampling == SamplingChoice(steps=25, sampler="amd")
-    assert reopened[1].sampling == SamplingChoice(guidance=3.5, prompt_snap=0.75) and reopened[0].sampling.empty
+    assert reopened[1].sampling == SamplingChoice(guidance=3.5, prompt_snap=0.75, side_guidance=0.0)
+    assert reopened[0].sampling.empty
 
     for key in ("sampling",):
         del document["settings"][key]

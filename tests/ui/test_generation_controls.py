@@ -42,6 +42,7 @@ def test_the_project_sampling_names_the_models_own_and_changing_it_stales_undoab
     panel = window.sampling.panel
     assert panel.project.steps.specialValueText() == "model's (4)"  # the loaded checkpoint's steps
     assert panel.project.steps.text() == "model's (4)"
+    assert panel.project.side.text() == "model's (0)"  # this model's side guidance: off
 
     panel.project.steps.setValue(2)
     assert timeline.settings.sampling == SamplingChoice(steps=2)
@@ -84,6 +85,12 @@ def test_a_segment_override_shows_a_badge_and_reaches_the_sampler(make_studio, q
 
     panel.use_project.click()
     assert timeline[1].sampling.empty and window.timeline_view.block_badges == {}
+
+    panel.segment.side.setValue(0.0)  # a segment may turn the side guidance off for itself
+    assert timeline[1].sampling == SamplingChoice(side_guidance=0.0)
+    assert plan_generation(timeline, [0, 1, 2]).steps[1].request.sampling.side_guidance == 0.0
+    panel.segment.side.setValue(panel.segment.side.minimum())  # back to the project's
+    assert timeline[1].sampling.empty
 
 
 def test_bad_sampling_input_never_reaches_the_document(make_studio):
