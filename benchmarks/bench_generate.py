@@ -12,6 +12,8 @@ yielded, what the studio shows first. Rows:
   * the default model (`amd_core/assets/models/default/` through `amd_core.checkpoint`; the
     `default_small` architecture freshly initialised while none is shipped) at
     10/25/50/100/1000 steps, fp32 and bf16 autocast;
+  * the default model at its 50 steps for a prompt that names a side, guided away from its
+    mirror as well (side guidance: a batch of 3);
   * the paper-sized config (6 x 512) at 50 steps;
   * an MDM-sized reference (8 x 512, 4 heads, 1000 steps, guidance). By default it runs
     `--reference-steps` steps and its 1000-step time is extrapolated (encoding + 1000 x the
@@ -41,6 +43,7 @@ PAST_FRAMES = 40
 STEPS = (10, 25, 50, 100, 1000)
 PRECISIONS = {"fp32": None, "bf16": torch.bfloat16}
 PAPER_LABEL = "paper (6x512, untrained)"
+SIDED_NOTE = "a prompt naming a side (side guidance, batch 3)"
 
 
 @dataclass
@@ -86,13 +89,21 @@ def _condition(config: DenoiserConfig) -> DenoiserCondition:
     return DenoiserCondition.create(text, FRAMES, prev_text=prev_text, prev_motion=prev_motion)
 
 
-def _time_once(model: AmdDenoiser, cond: DenoiserCondition, steps: int, dtype) -> tuple[float, float, float]:
+def _mirrored(cond: DenoiserCondition) -> DenoiserCondition:
+    """`cond` with another prompt embedding and the same past: what side guidance steers away from."""
+    g = torch.Generator().manual_seed(2)
+    text = torch.nn.functional.normalize(torch.randn(cond.text.shape, generator=g), dim=-1)
+    return DenoiserCondition.create(text, FRAMES, prev_text=cond.prev_text, prev_motion=cond.prev_motion)
+
+
+def _time_once(model: AmdDenoiser, cond: DenoiserCondition, steps: int, dtype,
+               away: DenoiserCondition | None = None) -> tuple[float, float, float]:
     """(wall seconds, seconds to the first preview, CPU seconds) of one sampled segment."""
     generator = torch.Generator().manual_seed(1)
     cpu0, t0 = time.process_time(), time.perf_counter()
     first = None
     for step in sample_progressive(model, cond, FRAMES, steps, DEFAULT_GUIDANCE, "amd", generator,
-                                   dtype=dtype):
+                                   dtype=dtype, away=away, away_weight=1.0 if away is not None else 0.0):
         if first is None:
             first = time.perf_counter() - t0
     if not torch.isfinite(step.x0).all():
@@ -100,14 +111,16 @@ def _time_once(model: AmdDenoiser, cond: DenoiserCondition, steps: int, dtype) -
     return time.perf_counter() - t0, first, time.process_time() - cpu0
 
 
-def _measure(label: str, model: AmdDenoiser, steps: int, precision: str, repeats: int) -> Row:
+def _measure(label: str, model: AmdDenoiser, steps: int, precision: str, repeats: int,
+             sided: bool = False) -> Row:
     cond = _condition(model.config)
+    away = _mirrored(cond) if sided else None
     dtype = PRECISIONS[precision]
-    _time_once(model, cond, 2, dtype)  # warm-up: kernels and allocator
-    runs = [_time_once(model, cond, steps, dtype) for _ in range(repeats)]
+    _time_once(model, cond, 2, dtype, away)  # warm-up: kernels and allocator
+    runs = [_time_once(model, cond, steps, dtype, away) for _ in range(repeats)]
     wall, _, cpu = min(runs)
     first = min(r[1] for r in runs)
-    return Row(label, steps, precision, wall, first, cpu)
+    return Row(label, steps, precision, wall, first, cpu, SIDED_NOTE if sided else "")
 
 
 def _extrapolated(label: str, model: AmdDenoiser, measured_steps: int, total_steps: int,
@@ -161,6 +174,8 @@ def main() -> None:
     for steps in args.steps:
         for precision in PRECISIONS:
             rows.append(_measure(label, default, steps, precision, 1 if steps >= 500 else args.repeats))
+    for precision in PRECISIONS:
+        rows.append(_measure(label, default, DEFAULT_STEPS, precision, args.repeats, sided=True))
 
     torch.manual_seed(0)
     paper = AmdDenoiser(DenoiserConfig.preset("paper")).eval()
@@ -178,7 +193,8 @@ def main() -> None:
     _print_table(rows)
 
     print()
-    by_key = {(r.model, r.steps, r.precision): r for r in rows}
+    by_key = {(r.model, r.steps, r.precision): r for r in rows if not r.note}
+    sided = {r.precision: r for r in rows if r.note == SIDED_NOTE}
     paper_bf16 = by_key[(PAPER_LABEL, 50, "bf16")]
     print(f"ratios against the MDM-sized reference at 1000 steps fp32 ({ref.seconds:.1f} s wall, "
           f"{ref.cpu_seconds:.1f} CPU s):")
@@ -191,6 +207,9 @@ def main() -> None:
               f"({_verdict(row.first_preview <= 0.1)} <= 0.1 s), {ref.seconds / row.seconds:.0f}x faster by "
               f"wall clock, {ref.cpu_seconds / row.cpu_seconds:.0f}x by CPU time "
               f"({_verdict(ref.seconds / row.seconds >= 100)} >= 100x)")
+        print(f"    a prompt naming a side: {sided[precision].seconds:.3f} s per segment "
+              f"({_verdict(sided[precision].seconds <= 0.5)} <= 0.5 s), "
+              f"{sided[precision].seconds / row.seconds:.2f}x the plain one")
     print(f"  paper-sized config, 50 steps, bf16: {paper_bf16.seconds:.3f} s per segment "
           f"({_verdict(paper_bf16.seconds <= 1.0)} <= 1 s), {paper_bf16.cpu_seconds:.3f} CPU s")
     load_end = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
