@@ -56,6 +56,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="default: the checkpoint's, else paper")
     parser.add_argument("--smoothing", type=float, default=None,
                         help="temporal low-pass of generated segments, Gaussian sigma in frames (default: the checkpoint's)")
+    parser.add_argument("--side-guidance", type=float, default=None, metavar="WEIGHT",
+                        help="steer a caption that names left or right away from its mirror, 0..4 (default: the checkpoint's)")
     parser.add_argument("--seam", default=None, choices=("none", "inertialize"),
                         help="how continuations join their past (default: the checkpoint's, else inertialize)")
     parser.add_argument("--bf16", action="store_true", help="sample under bfloat16 autocast")
@@ -150,7 +152,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _sampling_choices(args: argparse.Namespace) -> dict:
-    """Guidance (first and after a past), sampler, eta, guidance mode and seam: the flags, else the checkpoint's."""
+    """Guidance (first and after a past), sampler, eta, guidance mode, seam, smoothing and side guidance: the flags,
+    else the checkpoint's."""
     from amd_core.checkpoint import find_checkpoint, read_verified_config
     from amd_core.generation.sampling_choice import stored_for
 
@@ -160,7 +163,7 @@ def _sampling_choices(args: argparse.Namespace) -> dict:
         stored = {}
     stored = stored_for(vars(args), stored)
     choices = {}
-    for name in ("guidance", "past_guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing"):
+    for name in ("guidance", "past_guidance", "sampler", "eta", "guidance_mode", "seam", "smoothing", "side_guidance"):
         value = getattr(args, name)
         if value is None and name in stored:
             value = stored[name]

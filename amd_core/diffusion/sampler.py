@@ -334,11 +334,14 @@ def sample(
     noise: torch.Tensor | None = None,
     guidance_mode: str = DEFAULT_GUIDANCE_MODE,
     correction: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    away: DenoiserCondition | None = None,
+    away_weight: float = 0.0,
 ) -> torch.Tensor:
     """Run `sample_progressive` to the end and return the final x0 (B, F, 263)."""
     last = None
     for last in sample_progressive(model, cond, frames, steps, guidance, sampler, generator, inpaint,
                                    schedule=schedule, eta=eta, dtype=dtype, noise=noise,
-                                   guidance_mode=guidance_mode, correction=correction):
+                                   guidance_mode=guidance_mode, correction=correction,
+                                   away=away, away_weight=away_weight):
         pass
     return last.x0

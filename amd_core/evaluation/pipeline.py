@@ -106,7 +106,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         "data_id": None if plan.data is None else _data_id(Path(plan.data)),
         "evaluator": _shown_path(plan.evaluator), "test_clips": len(clips),
         "steps": sampling.steps, "sampler": sampling.sampler, "guidance": sampling.guidance,
-        "past_guidance": sampling.past_guidance, "bf16": sampling.bf16,
+        "past_guidance": sampling.past_guidance, "side_guidance": sampling.side_guidance, "bf16": sampling.bf16,
         "repeats": plan.protocol.repeats, "mm_runs": plan.protocol.mm_runs, "mm_texts": plan.protocol.mm_texts,
         "mm_repeats": plan.protocol.mm_repeats, "mm_pairs": plan.protocol.mm_pairs,
         "compound_repeats": plan.compound.repeats, "seam_window": plan.compound.window, "parts": list(plan.parts),
@@ -144,7 +144,7 @@ def run_evaluation(plan: EvaluationPlan, log: Callable[[str], None] | None = Non
         generator = Generator.from_checkpoint(checkpoint, steps=sampling.steps, guidance=sampling.guidance,
                                               past_guidance=sampling.past_guidance, sampler=sampling.sampler, eta=sampling.eta,
                                               guidance_mode=sampling.guidance_mode, seam=sampling.seam,
-                                              smoothing=sampling.smoothing,
+                                              smoothing=sampling.smoothing, side_guidance=sampling.side_guidance,
                                               dtype=torch.bfloat16 if sampling.bf16 else None)
         adherence = evaluate_adherence(generator, load_prompts(plan.adherence_prompts), plan.adherence, log=say)
     info["seconds"] = round(time.perf_counter() - started, 1)

@@ -243,6 +243,8 @@ def write_report(folder: str | Path, results: EvaluationResults) -> Path:
         f"`{info.get('data_id', '?')}` with the evaluator in `{info.get('evaluator', '?')}`. Sampling: "
         f"{info.get('steps')} steps of the `{info.get('sampler')}` sampler, guidance {info.get('guidance')}"
         + (f" ({info['past_guidance']} for a segment that continues another)" if info.get("past_guidance") is not None else "")
+        + (f", captions naming a side guided away from their mirror at {info['side_guidance']:g}"
+           if info.get("side_guidance") else "")
         + ", "
         f"the real lengths. Every metric is the mean over repeated runs ± the half-width of its 95% interval "
         f"(Student's t with n - 1 degrees of freedom, s / √n). Made by `amd eval` in {info.get('seconds', 0):.0f} s.\n")

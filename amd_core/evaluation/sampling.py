@@ -10,12 +10,14 @@ baseline of `amd_core.generation.baselines` for many pairs at once.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
+from amd_core.data.mirror import mirror_caption
 from amd_core.diffusion.sampler import sample
 from amd_core.errors import CheckpointError, InvalidInputError
 from amd_core.generation.sampling_choice import guidance_weight
@@ -36,6 +38,7 @@ class SamplingSettings:
     # How a continuation joins its past, as the studio joins it ("prefix" is not batched).
     seam: str = "inertialize"
     smoothing: float = 0.0  # Gaussian sigma in frames, as the generator low-passes its segments
+    side_guidance: float = 0.0  # a caption naming a side guided away from its mirror, as the generator does
 
     def __post_init__(self) -> None:
         if self.steps < 1 or self.batch_size < 1:
@@ -87,7 +90,8 @@ def generate_segments(
     if any(not 1 <= int(n) <= max_frames for n in lengths):
         raise InvalidInputError(f"segment lengths must lie in 1..{max_frames} frames for this model")
     with_past = past is not None and model.config.max_past_frames > 0
-    distinct = sorted(set(captions) | ({p.caption for p in past} if with_past else set()))
+    mirrored = {caption: mirror_caption(caption) for caption in captions} if settings.side_guidance > 0 else {}
+    distinct = sorted(set(captions) | set(mirrored.values()) | ({p.caption for p in past} if with_past else set()))
     table = checkpoint.text_encoder.encode(distinct).embeddings.float()
     rows = {caption: row for row, caption in enumerate(distinct)}
     device = next(model.parameters()).device
@@ -101,9 +105,14 @@ def generate_segments(
         text = table[[rows[captions[i]] for i in chosen]].to(device)
         extra = _past_condition(checkpoint, [past[i] for i in chosen], table, rows, device) if with_past else {}
         cond = DenoiserCondition.create(text, int(batch_lengths.max()), lengths=batch_lengths.to(device), **extra)
+        away = None
+        if any(mirrored.get(captions[i], captions[i]) != captions[i] for i in chosen):
+            # A caption without a side is its own mirror: its rows get nothing from the extra branch.
+            away = dataclasses.replace(cond, text=table[[rows[mirrored[captions[i]]] for i in chosen]].to(device))
         x0 = sample(model, cond, steps=settings.steps, sampler=settings.sampler,
                     guidance=guidance_weight(settings.guidance, settings.past_guidance, with_past),
-                    generator=generator, dtype=dtype, eta=settings.eta, guidance_mode=settings.guidance_mode)
+                    generator=generator, dtype=dtype, eta=settings.eta, guidance_mode=settings.guidance_mode,
+                    away=away, away_weight=settings.side_guidance if away is not None else 0.0)
         if not bool(torch.isfinite(x0).all()):
             raise CheckpointError("the model produced NaN or infinite motion: the checkpoint is broken; retrain it or load another")
         features = checkpoint.normalizer.denormalize(x0.float()).cpu().numpy().astype(np.float32)

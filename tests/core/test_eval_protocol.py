@@ -7,6 +7,8 @@ every metric must tell it apart from the real motion: that is what the metrics a
 
 from __future__ import annotations
 
+import dataclasses
+
 import fnmatch
 import json
 from pathlib import Path
@@ -85,6 +87,15 @@ def test_batched_generation_keeps_each_caption_its_length(checkpoint):
         np.testing.assert_array_equal(first, second)
     with pytest.raises(Exception, match="1..196"):
         generate_segments(checkpoint, ["a person bows"], [197], FAST, torch.Generator())
+
+
+def test_batched_generation_guides_a_caption_naming_a_side_away_from_its_mirror_as_the_studio_does(checkpoint):
+    captions = ["a person walks forward", "someone waves the right hand"]
+    plain = generate_segments(checkpoint, captions, [60, 60], FAST, torch.Generator().manual_seed(0))
+    sided = generate_segments(checkpoint, captions, [60, 60], dataclasses.replace(FAST, side_guidance=1.0),
+                              torch.Generator().manual_seed(0))
+    np.testing.assert_allclose(sided[0], plain[0], atol=1e-4)  # no side named: its own mirror, unchanged
+    assert np.abs(sided[1] - plain[1]).max() > 1e-3
 
 
 def test_real_motion_beats_an_untrained_model_on_every_metric(single, clips):
