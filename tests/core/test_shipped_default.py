@@ -23,6 +23,9 @@ def test_the_default_samples_with_the_settings_its_card_measured():
     assert (generator.guidance, generator.past_guidance) == (2.5, 3.5)
     asked = Generator.from_checkpoint(load_checkpoint("default"), guidance=2.0)
     assert (asked.guidance, asked.past_guidance) == (2.0, None)
+    # A prompt that names a side is guided away from its mirror; 0 turns that off.
+    assert generator.side_guidance == 1.0
+    assert Generator.from_checkpoint(load_checkpoint("default"), side_guidance=0.0).side_guidance == 0.0
 
 
 def test_a_prompt_far_from_the_training_captions_is_flagged(tmp_path, capsys):
@@ -43,7 +46,8 @@ def test_amd_eval_samples_continuations_as_the_studio_does_unless_a_weight_is_as
     from amd_core.commands.eval import _sampling_choices
 
     flags = dict(model="default", guidance=None, past_guidance=None, sampler=None, eta=None, guidance_mode=None,
-                 seam=None, smoothing=None)
-    assert _sampling_choices(argparse.Namespace(**flags))["past_guidance"] == 3.5
+                 seam=None, smoothing=None, side_guidance=None)
+    stored = _sampling_choices(argparse.Namespace(**flags))
+    assert (stored["past_guidance"], stored["side_guidance"]) == (3.5, 1.0)
     asked = _sampling_choices(argparse.Namespace(**{**flags, "guidance": 2.0}))
     assert asked["guidance"] == 2.0 and "past_guidance" not in asked
