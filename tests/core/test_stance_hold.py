@@ -75,7 +75,9 @@ def test_walks_sampled_with_held_estimates_slide_less_on_their_own_feet(checkpoi
     # plant_feet 0: the finished segments' feet are the network's own drawing.
     free = Generator.from_checkpoint(checkpoint, steps=20, plant_feet=0.0, stance_hold=0.0)
     held = Generator.from_checkpoint(checkpoint, steps=20, plant_feet=0.0, stance_hold=1.0)
-    assert _own_sliding(held) < 0.85 * _own_sliding(free)
+    # The default's own feet slide less since its foot-term stage, so the hold takes out less
+    # than it did (0.89x here; under 0.85x on the model before it); it must still take some out.
+    assert _own_sliding(held) < 0.93 * _own_sliding(free)
 
 
 def test_a_bad_stance_hold_is_refused(checkpoint):
