@@ -5,25 +5,13 @@ from __future__ import annotations
 import pytest
 import torch
 
-from amd_core.checkpoint import create_untrained_checkpoint, load_checkpoint
 from amd_core.errors import InvalidInputError
 from amd_core.generation.generator import Generator
 from amd_core.generation.requests import SegmentRequest, SegmentResult
 from amd_core.generation.sampling_choice import SamplingChoice
+from tests.core.test_generation import checkpoint  # noqa: F401  (a small untrained model, the real MiniLM)
 
 STEPS = 3
-
-
-@pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory, shared_data):
-    from amd_core.normalizer import Normalizer
-
-    torch.set_num_threads(1)
-    folder = tmp_path_factory.mktemp("untrained")
-    normalizer = Normalizer.from_folder(shared_data / "humanml3d_reference")
-    create_untrained_checkpoint(folder, "default_small", normalizer=normalizer, latent_dim=64,
-                                num_layers=2, num_heads=4, ff_dim=128, max_past_frames=20)
-    return load_checkpoint(folder)
 
 
 def denoised_batches(generator: Generator, requests) -> tuple[list[int], list[SegmentResult]]:
