@@ -29,6 +29,7 @@ contention inflates less than the wall clock: with one thread it is what an idle
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 from dataclasses import dataclass
@@ -92,8 +93,7 @@ def _condition(config: DenoiserConfig) -> DenoiserCondition:
 def _mirrored(cond: DenoiserCondition) -> DenoiserCondition:
     """`cond` with another prompt embedding and the same past: what side guidance steers away from."""
     g = torch.Generator().manual_seed(2)
-    text = torch.nn.functional.normalize(torch.randn(cond.text.shape, generator=g), dim=-1)
-    return DenoiserCondition.create(text, FRAMES, prev_text=cond.prev_text, prev_motion=cond.prev_motion)
+    return dataclasses.replace(cond, text=torch.nn.functional.normalize(torch.randn(cond.text.shape, generator=g), dim=-1))
 
 
 def _time_once(model: AmdDenoiser, cond: DenoiserCondition, steps: int, dtype,

@@ -15,6 +15,7 @@ segment i-1 reproduces the conditions it saw.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -277,17 +278,17 @@ class Generator:
             text, frames, prev_text=prev_text, prev_motion=self._past(previous, past_rows), **extra
         )
 
-    def mirror_condition(self, prompt: str, frames: int, previous: SegmentResult | None,
-                         music: np.ndarray | None = None, past_rows: np.ndarray | None = None,
+    def mirror_condition(self, prompt: str, cond: DenoiserCondition,
                          sampling: SamplingChoice = SamplingChoice()) -> DenoiserCondition | None:
-        """The condition the side guidance steers away from: `prompt` with left and right swapped,
-        same past and music; None where the prompt names no side or the side guidance is off."""
+        """The condition the side guidance steers away from: `cond` (the prompt's own) with the
+        prompt's left and right swapped, its past and music as they are; None where the prompt
+        names no side or the side guidance is off."""
         if self._side_weight(sampling) <= 0 or not prompt:
             return None
         mirrored = mirror_caption(prompt)
         if mirrored == prompt:
             return None
-        return self.condition(mirrored, frames, previous, music, past_rows, snap=sampling.prompt_snap)
+        return dataclasses.replace(cond, text=self.embed([mirrored], sampling.prompt_snap))
 
     def _side_weight(self, sampling: SamplingChoice) -> float:
         return self.side_guidance if sampling.side_guidance is None else sampling.side_guidance
@@ -333,7 +334,7 @@ class Generator:
             inpaint, dtype=self.dtype, eta=self.eta, guidance_mode=self.guidance_mode, correction=correction,
             condition_noise=self.condition_noise, spread=spread,
             hold=StanceHold(self.normalizer, self.stance_hold) if hold_feet and self.stance_hold > 0 else None,
-            away=mirror, away_weight=self._side_weight(sampling) if mirror is not None else 0.0,
+            away=mirror, away_weight=self._side_weight(sampling),
         ):
             if not bool(torch.isfinite(last.x0).all()):
                 raise CheckpointError(
@@ -375,7 +376,7 @@ class Generator:
             stream = self._sample_with_prefix(request, frames, previous, index, correction, hold_feet)
         else:
             cond = self.condition(request.prompt, frames, previous, request.music, snap=request.sampling.prompt_snap)
-            mirror = self.mirror_condition(request.prompt, frames, previous, request.music, sampling=request.sampling)
+            mirror = self.mirror_condition(request.prompt, cond, request.sampling)
             stream = self.sample_features(cond, request.seed, index, correction=correction,
                                           sampling=request.sampling, away_from=request.away_from,
                                           hold_feet=hold_feet, mirror=mirror)
@@ -454,7 +455,7 @@ class Generator:
             music = np.concatenate([np.repeat(music[:1], rows, axis=0), music], axis=0)
         cond = self.condition(request.prompt, frames + rows, previous, music, past_rows=past,
                               snap=request.sampling.prompt_snap)
-        mirror = self.mirror_condition(request.prompt, frames + rows, previous, music, past, request.sampling)
+        mirror = self.mirror_condition(request.prompt, cond, request.sampling)
         values = torch.zeros(1, frames + rows, self.model.config.feature_dim, device=self.device)
         values[0, :rows] = self._normalised(prefix)
         mask = torch.zeros(1, frames + rows, dtype=torch.bool, device=self.device)

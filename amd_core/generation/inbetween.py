@@ -69,10 +69,9 @@ def generate_inbetween(
         start, stop = window.prefix_rows, window.prefix_rows + frames
         correction = lambda x0: torch.cat(  # noqa: E731
             [x0[:, :start], guidance.correct(x0[:, start:stop]), x0[:, stop:]], dim=1)
-    music = window.music(request.music)
-    cond = generator.condition(request.prompt, window.rows, previous, music, past_rows=window.past,
-                               snap=request.sampling.prompt_snap)
-    mirror = generator.mirror_condition(request.prompt, window.rows, previous, music, window.past, request.sampling)
+    cond = generator.condition(request.prompt, window.rows, previous, window.music(request.music),
+                               past_rows=window.past, snap=request.sampling.prompt_snap)
+    mirror = generator.mirror_condition(request.prompt, cond, request.sampling)
     inpaint = window.inpaint(generator)
     finish = lambda rows: _finished(generator, rows, previous if joined else None, following_rows, guidance)  # noqa: E731
     for item in generator.sample_features(cond, request.seed, index, inpaint, correction, sampling=request.sampling,

@@ -35,13 +35,15 @@ def test_the_mirror_is_the_same_prompt_with_its_sides_swapped_and_the_same_past(
     generator = Generator.from_checkpoint(checkpoint, steps=STEPS, side_guidance=1.0)
     first = next(r for r in generator.generate_timeline([SegmentRequest("a person walks", 40, seed=0)])
                  if isinstance(r, SegmentResult))
-    mirror = generator.mirror_condition("a person waves the right hand", 40, first)
+    prompt = "a person waves the right hand"
+    mirror = generator.mirror_condition(prompt, generator.condition(prompt, 40, first))
     expected = generator.condition("a person waves the left hand", 40, first)
     assert torch.equal(mirror.text, expected.text)
     assert torch.equal(mirror.prev_motion, expected.prev_motion) and torch.equal(mirror.prev_text, expected.prev_text)
-    assert generator.mirror_condition("a person bows", 40, first) is None  # no side: nothing to guide away from
-    assert generator.mirror_condition("", 40, first) is None  # a music-only segment
-    assert generator.mirror_condition("a person waves the right hand", 40, first, sampling=SamplingChoice(side_guidance=0)) is None
+    own = generator.condition(prompt, 40, first)
+    assert generator.mirror_condition("a person bows", own) is None  # no side: nothing to guide away from
+    assert generator.mirror_condition("", own) is None  # a music-only segment
+    assert generator.mirror_condition(prompt, own, SamplingChoice(side_guidance=0)) is None
 
 
 def test_only_a_prompt_naming_a_side_pays_for_a_third_branch_and_its_motion_changes(checkpoint):
